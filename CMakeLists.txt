@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.25)
+
+project(quadctl
+  VERSION 0.1.0
+  DESCRIPTION "Adaptive backstepping control of quadrotors with unknown, changing parameters"
+  HOMEPAGE_URL "https://example.invalid/quadctl"
+  LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(QUADCTL_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(QUADCTL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
+option(QUADCTL_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+option(QUADCTL_BUILD_SIM "Build the compiled CVODE simulator and the quadctl-sim tool" ${PROJECT_IS_TOP_LEVEL})
+option(QUADCTL_WERROR "Treat warnings as errors on quadctl's own targets" OFF)
+option(QUADCTL_SANITIZE "Build quadctl's own targets with ASan and UBSan" OFF)
+
+set(QUADCTL_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/quadctl")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# --- the header-only library: the only thing a consumer needs --------------------------------
+add_library(quadctl INTERFACE)
+add_library(quadctl::quadctl ALIAS quadctl)
+target_include_directories(quadctl INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(quadctl INTERFACE Eigen3::Eigen)
+target_compile_features(quadctl INTERFACE cxx_std_17)
+set_target_properties(quadctl PROPERTIES EXPORT_NAME quadctl)
+
+# --- development settings: warnings and sanitizers, never exported ---------------------------
+add_library(quadctl_dev INTERFACE)
+target_link_libraries(quadctl_dev INTERFACE quadctl)
+target_compile_options(quadctl_dev INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wfloat-conversion)
+if(QUADCTL_WERROR)
+  target_compile_options(quadctl_dev INTERFACE -Werror)
+endif()
+if(QUADCTL_SANITIZE)
+  target_compile_options(quadctl_dev INTERFACE -fsanitize=address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(quadctl_dev INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(QUADCTL_BUILD_SIM)
+  add_subdirectory(src)
+endif()
+
+if(QUADCTL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(QUADCTL_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+if(QUADCTL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# --- install and export ---------------------------------------------------------------------
+install(DIRECTORY include/quadctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  FILES_MATCHING PATTERN "*.hpp")
+install(TARGETS quadctl EXPORT quadctlTargets)
+install(EXPORT quadctlTargets NAMESPACE quadctl:: DESTINATION ${QUADCTL_CMAKE_DIR})
+export(EXPORT quadctlTargets NAMESPACE quadctl::
+  FILE ${CMAKE_CURRENT_BINARY_DIR}/quadctlTargets.cmake)
+
+configure_package_config_file(cmake/quadctlConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/quadctlConfig.cmake
+  INSTALL_DESTINATION ${QUADCTL_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/quadctlConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quadctlConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/quadctlConfigVersion.cmake DESTINATION ${QUADCTL_CMAKE_DIR})
+
+configure_file(cmake/quadctl.pc.in ${CMAKE_CURRENT_BINARY_DIR}/quadctl.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quadctl.pc
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)

@@ -1,0 +1,19 @@
+find_package(benchmark REQUIRED)
+
+# quadctl_add_benchmark(<name> SOURCES ... [LIBS ...])
+function(quadctl_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE quadctl_dev benchmark::benchmark benchmark::benchmark_main
+    ${ARG_LIBS})
+endfunction()
+
+foreach(area model trajectory controller estimation sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${area}.cpp)
+    set(libs "")
+    if(area STREQUAL "sim")
+      set(libs quadctl::sim)
+    endif()
+    quadctl_add_benchmark(bench_${area} SOURCES bench_${area}.cpp LIBS ${libs})
+  endif()
+endforeach()

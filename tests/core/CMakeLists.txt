@@ -1,0 +1,1 @@
+quadctl_add_test(core_test SOURCES types_test.cpp status_test.cpp error_test.cpp LABELS core)
