@@ -1,0 +1,33 @@
+# cmake -P driver: the installed quadctl.pc must give flags with which the consumer compiles.
+# Variables: PKG_CONFIG, PREFIX, SOURCE, OUTPUT, CXX_COMPILER.
+set(ENV{PKG_CONFIG_PATH} "${PREFIX}/share/pkgconfig")
+execute_process(COMMAND "${PKG_CONFIG}" --cflags quadctl RESULT_VARIABLE rc
+  OUTPUT_VARIABLE cflags ERROR_VARIABLE err OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "pkg-config --cflags quadctl failed: ${err}")
+endif()
+message("pkg-config --cflags quadctl: ${cflags}")
+file(REAL_PATH "${PREFIX}/include" expected_include)
+separate_arguments(flag_list UNIX_COMMAND "${cflags}")
+set(found FALSE)
+foreach(flag IN LISTS flag_list)
+  if(flag MATCHES "^-I(.*)$")
+    file(REAL_PATH "${CMAKE_MATCH_1}" dir)
+    if(dir STREQUAL expected_include)
+      set(found TRUE)
+    endif()
+  endif()
+endforeach()
+if(NOT found)
+  message(FATAL_ERROR "pkg-config flags do not point at ${expected_include}")
+endif()
+execute_process(COMMAND "${CXX_COMPILER}" ${flag_list} "${SOURCE}"
+  "-DQUADCTL_CONSUMER_EXPECTED_VERSION=\"pkg-config\"" -o "${OUTPUT}"
+  RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "compiling the consumer with pkg-config flags failed:\n${err}")
+endif()
+execute_process(COMMAND "${OUTPUT}" RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "consumer built with pkg-config flags failed (exit ${rc})")
+endif()
