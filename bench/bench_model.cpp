@@ -91,9 +91,12 @@ void mixer_inverse(benchmark::State& bench) {
   }
 }
 
+// `torque_gain` scales the requested torques: 1 = mostly feasible requests, 4 = mostly saturated.
 template <typename Scalar>
 void saturating_allocation(benchmark::State& bench) {
-  const Inputs<Scalar> in;
+  Inputs<Scalar> in;
+  for (auto& w : in.wrenches)
+    w.torque *= Scalar(bench.range(0));
   const quadctl::RotorParams<Scalar> rotor;
   int i = 0;
   int saturated = 0;
@@ -115,7 +118,7 @@ BENCHMARK_TEMPLATE(mixer_forward, float);
 BENCHMARK_TEMPLATE(mixer_forward, double);
 BENCHMARK_TEMPLATE(mixer_inverse, float);
 BENCHMARK_TEMPLATE(mixer_inverse, double);
-BENCHMARK_TEMPLATE(saturating_allocation, float);
-BENCHMARK_TEMPLATE(saturating_allocation, double);
+BENCHMARK_TEMPLATE(saturating_allocation, float)->ArgName("torque_gain")->Arg(1)->Arg(4);
+BENCHMARK_TEMPLATE(saturating_allocation, double)->ArgName("torque_gain")->Arg(1)->Arg(4);
 
 }  // namespace
