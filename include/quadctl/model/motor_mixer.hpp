@@ -157,8 +157,9 @@ inline Allocation<Scalar> allocate_saturated(const Wrench<Scalar>& wrench,
         out.thrust_changed = collective != parts.collective;
         base = Vector4<Scalar>::Constant(collective) + roll_pitch;
         // Round-off can leave base a hair outside; clip it (changes nothing physically).
-        for (int i = 0; i < 4; ++i)
+        for (int i = 0; i < 4; ++i) {
           base[i] = std::min(std::max(base[i], lo), hi);
+        }
       }
       out.yaw_scale = max_fraction(base, parts.yaw);
       out.yaw_reduced = out.yaw_scale < Scalar(1);
