@@ -39,11 +39,12 @@ struct ValidationError {
   /// Prefix the field with a container path: "waypoints[3]" + "time" -> "waypoints[3].time".
   ValidationError& within(const char* container, int index = -1) noexcept {
     char joined[kFieldCapacity];
-    if (index >= 0) {
-      std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field);
-    } else {
-      std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
-    }
+    // Over-long paths are truncated to the fixed capacity (by design); using the return value
+    // also keeps GCC's -Wformat-truncation quiet about that intended truncation.
+    const int written =
+        index >= 0 ? std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field)
+                   : std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
+    if (written < 0) return *this;  // encoding error: keep the field as it was
     std::snprintf(field, sizeof(field), "%s", joined);
     return *this;
   }
