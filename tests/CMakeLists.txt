@@ -14,7 +14,12 @@ endfunction()
 add_library(quadctl_test_support INTERFACE)
 target_include_directories(quadctl_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
-foreach(area core model trajectory control estimation closed_loop sim cli cmake_consumer_fixture)
+set(test_areas core model trajectory control estimation closed_loop sim cli)
+# The packaging fixture checks CMake/pkg-config files, not memory safety: skip it under sanitizers.
+if(NOT QUADCTL_SANITIZE)
+  list(APPEND test_areas cmake_consumer_fixture)
+endif()
+foreach(area ${test_areas})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
