@@ -38,13 +38,17 @@ struct ValidationError {
 
   /// Prefix the field with a container path: "waypoints[3]" + "time" -> "waypoints[3].time".
   ValidationError& within(const char* container, int index = -1) noexcept {
-    char joined[kFieldCapacity];
+    // Join into a buffer large enough that GCC's -Wformat-truncation cannot fire, then copy back
+    // with explicit truncation to the fixed field capacity.
+    char joined[2 * kFieldCapacity + 32];
     if (index >= 0) {
       std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field);
     } else {
       std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
     }
-    std::snprintf(field, sizeof(field), "%s", joined);
+    int n = 0;
+    for (; n + 1 < kFieldCapacity && joined[n] != '\0'; ++n) field[n] = joined[n];
+    field[n] = '\0';
     return *this;
   }
 };
