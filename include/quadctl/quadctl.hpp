@@ -5,4 +5,4 @@
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
 #include "quadctl/model.hpp"
-#include "quadctl/trajectory/flat_output.hpp"
+#include "quadctl/trajectory.hpp"

@@ -1,0 +1,416 @@
+// Piecewise polynomials in D dimensions with fixed-size coefficient blocks (degree <= 7), each
+// segment written in normalised local time tau = (t - t_i) / T_i in [0, 1] so that long and short
+// segments are equally well conditioned (docs/trajectory.md, "Representation").
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "quadctl/core/error.hpp"
+#include "quadctl/core/types.hpp"
+
+namespace quadctl {
+
+/// Highest polynomial degree a segment can hold (minimum snap: 2 * 4 - 1).
+constexpr int kMaxPolynomialDegree = 7;
+/// Coefficients per segment and dimension.
+constexpr int kPolynomialCoefficients = kMaxPolynomialDegree + 1;
+/// Derivatives returned by PiecewisePolynomial::sample(): value, velocity, ..., snap.
+constexpr int kSampledDerivatives = 5;
+/// Highest minimised derivative order (snap); the Hermite end data are derivatives 0..order-1.
+constexpr int kMaxDerivativeOrder = 4;
+
+namespace detail {
+
+/// m! / (m - k)!: the factor d^k/dtau^k tau^m = falling(m, k) tau^(m-k); zero when k > m.
+constexpr long long falling_factorial(int m, int k) noexcept {
+  if (k > m) return 0;
+  long long result = 1;
+  for (int i = 0; i < k; ++i) result *= (m - i);
+  return result;
+}
+
+/// Matrices of the normalised Hermite basis of order R (degree 2R-1 on tau in [0, 1]), built once
+/// per (Scalar, R) in long double from exact integer entries, then rounded to Scalar:
+///  - `coefficients`: c = coefficients * [a_0..a_{R-1}, b_0..b_{R-1}] maps the end derivatives
+///    a_j = q^(j)(0), b_j = q^(j)(1) to the monomial coefficients c_0..c_{2R-1} of q;
+///  - `cost`: integral_0^1 (q^(R))^2 dtau = d' * cost * d for those end data d (the Hessian of
+///    the segment cost in the normalised basis; docs/trajectory.md, eq (T3)).
+template <typename Scalar, int R>
+struct HermiteTables {
+  static_assert(R >= 1 && R <= kMaxDerivativeOrder, "order must be in [1, 4]");
+  static constexpr int kSize = 2 * R;
+  using Matrix = Eigen::Matrix<Scalar, kSize, kSize>;
+  Matrix coefficients;
+  Matrix cost;
+
+  static const HermiteTables& get() {
+    static const HermiteTables tables = build();  // thread-safe initialisation (C++11 statics)
+    return tables;
+  }
+
+ private:
+  static HermiteTables build() {
+    using Long = Eigen::Matrix<long double, kSize, kSize>;
+    // Rows j < R: q^(j)(0) = j! c_j. Rows R + j: q^(j)(1) = sum_m falling(m, j) c_m.
+    Long a = Long::Zero();
+    for (int j = 0; j < R; ++j) {
+      a(j, j) = static_cast<long double>(falling_factorial(j, j));
+      for (int m = 0; m < kSize; ++m) {
+        a(R + j, m) = static_cast<long double>(falling_factorial(m, j));
+      }
+    }
+    // Gauss-Jordan with partial pivoting in long double: the inverse has small rational entries,
+    // so rounding it to double afterwards leaves it exact to half an ulp.
+    Long inverse = Long::Identity();
+    for (int col = 0; col < kSize; ++col) {
+      int pivot = col;
+      for (int row = col + 1; row < kSize; ++row) {
+        if (std::fabs(a(row, col)) > std::fabs(a(pivot, col))) pivot = row;
+      }
+      a.row(col).swap(a.row(pivot));
+      inverse.row(col).swap(inverse.row(pivot));
+      const long double diagonal = a(col, col);
+      a.row(col) /= diagonal;
+      inverse.row(col) /= diagonal;
+      for (int row = 0; row < kSize; ++row) {
+        if (row == col) continue;
+        const long double factor = a(row, col);
+        if (factor == 0.0L) continue;
+        a.row(row) -= factor * a.row(col);
+        inverse.row(row) -= factor * inverse.row(col);
+      }
+    }
+    // Gram matrix of the R-th derivatives of the monomials on [0, 1] (eq (T2)).
+    Long gram = Long::Zero();
+    for (int m = R; m < kSize; ++m) {
+      for (int l = R; l < kSize; ++l) {
+        gram(m, l) = static_cast<long double>(falling_factorial(m, R)) *
+                     static_cast<long double>(falling_factorial(l, R)) /
+                     static_cast<long double>(m + l - 2 * R + 1);
+      }
+    }
+    const Long cost = inverse.transpose() * gram * inverse;
+    HermiteTables tables;
+    tables.coefficients = inverse.template cast<Scalar>();
+    tables.cost = (0.5L * (cost + cost.transpose())).template cast<Scalar>();
+    return tables;
+  }
+};
+
+/// Gram matrix of the r-th derivatives of tau^0..tau^7 on [0, 1], r = 0..4, in long double and
+/// rounded once (eq (T2)).
+template <typename Scalar>
+struct MonomialGram {
+  using Matrix = Eigen::Matrix<Scalar, kPolynomialCoefficients, kPolynomialCoefficients>;
+  Matrix gram[kMaxDerivativeOrder + 1];
+
+  static const MonomialGram& get() {
+    static const MonomialGram table = build();
+    return table;
+  }
+
+ private:
+  static MonomialGram build() {
+    MonomialGram table;
+    for (int r = 0; r <= kMaxDerivativeOrder; ++r) {
+      table.gram[r].setZero();
+      for (int m = r; m < kPolynomialCoefficients; ++m) {
+        for (int l = r; l < kPolynomialCoefficients; ++l) {
+          const long double value = static_cast<long double>(falling_factorial(m, r)) *
+                                    static_cast<long double>(falling_factorial(l, r)) /
+                                    static_cast<long double>(m + l - 2 * r + 1);
+          table.gram[r](m, l) = static_cast<Scalar>(value);
+        }
+      }
+    }
+    return table;
+  }
+};
+
+}  // namespace detail
+
+/// A piecewise polynomial p: [t_0, t_N] -> R^D made of N segments. Segment i covers
+/// [t_i, t_{i+1}] and is stored as p(t) = sum_m c_{i,m} tau^m with tau = (t - t_i) / T_i,
+/// T_i = t_{i+1} - t_i (eq (T1)): a D x 8 block of coefficients per segment, unused high-degree
+/// columns zero.
+///
+/// Evaluation (`sample`, `evaluate`) is `noexcept`, allocation-free, const and keeps no cache, so
+/// one object may be sampled from several threads at once. The segment is found by binary search
+/// over the breakpoints (O(log N)); a flight loop that wants O(1) can keep its own cursor and use
+/// `sample(t, hint)`.
+///
+/// Outside [t_0, t_N] the polynomial holds its end value and reports zero derivatives (a vehicle
+/// that finished a rest-to-rest trajectory hovers there). A non-finite t (NaN or -inf) yields the
+/// start value, +inf the end value. An empty polynomial evaluates to zero.
+template <typename Scalar, int D>
+class PiecewisePolynomial {
+ public:
+  static_assert(D >= 1, "dimension must be positive");
+  using Vector = Eigen::Matrix<Scalar, D, 1>;
+  /// Coefficients of one segment: column m multiplies tau^m.
+  using Coefficients = Eigen::Matrix<Scalar, D, kPolynomialCoefficients>;
+  /// Column k is the k-th time derivative, k = 0..4.
+  using Derivatives = Eigen::Matrix<Scalar, D, kSampledDerivatives>;
+
+  /// Empty polynomial (evaluates to zero everywhere).
+  PiecewisePolynomial() = default;
+
+#if QUADCTL_HAS_EXCEPTIONS
+  /// Throwing constructor from N + 1 breakpoints and N coefficient blocks; see assign().
+  PiecewisePolynomial(std::vector<Scalar> times, std::vector<Coefficients> coefficients) {
+    throw_if_invalid(assign(std::move(times), std::move(coefficients)));
+  }
+#endif
+
+  /// Non-throwing setup: checks that there are at least two breakpoints, all finite and strictly
+  /// increasing, exactly one block per segment, all coefficients finite. On error `*this` is left
+  /// unchanged and the error names the offending entry.
+  ValidationError assign(std::vector<Scalar> times, std::vector<Coefficients> coefficients) {
+    if (times.size() < 2) {
+      return ValidationError::make("times.size", double(times.size()), "at least 2 breakpoints");
+    }
+    if (coefficients.size() + 1 != times.size()) {
+      return ValidationError::make("coefficients.size", double(coefficients.size()),
+                                   "times.size - 1 coefficient blocks");
+    }
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      if (!std::isfinite(times[i])) {
+        return ValidationError::make("time", double(times[i]), "a finite value")
+            .within("times", int(i));
+      }
+      if (i > 0 && !(times[i] > times[i - 1])) {
+        return ValidationError::make("time", double(times[i]),
+                                     "a value > the previous breakpoint (strictly increasing)")
+            .within("times", int(i));
+      }
+      if (i > 0 && !std::isfinite(Scalar(1) / (times[i] - times[i - 1]))) {
+        return ValidationError::make("time", double(times[i]),
+                                     "a duration whose inverse is finite")
+            .within("times", int(i));
+      }
+    }
+    for (std::size_t i = 0; i < coefficients.size(); ++i) {
+      if (!coefficients[i].allFinite()) {
+        return ValidationError::make("value", 0.0, "finite coefficients")
+            .within("coefficients", int(i));
+      }
+    }
+    times_ = std::move(times);
+    coefficients_ = std::move(coefficients);
+    inverse_durations_.resize(coefficients_.size());
+    for (std::size_t i = 0; i < coefficients_.size(); ++i) {
+      inverse_durations_[i] = Scalar(1) / (times_[i + 1] - times_[i]);
+    }
+    return {};
+  }
+
+  bool empty() const noexcept { return coefficients_.empty(); }
+  /// Number of segments N.
+  std::size_t segment_count() const noexcept { return coefficients_.size(); }
+  /// Breakpoints t_0..t_N.
+  const std::vector<Scalar>& times() const noexcept { return times_; }
+  /// Coefficient block of segment i (normalised time).
+  const Coefficients& coefficients(std::size_t i) const noexcept { return coefficients_[i]; }
+  Scalar start_time() const noexcept { return empty() ? Scalar(0) : times_.front(); }
+  Scalar end_time() const noexcept { return empty() ? Scalar(0) : times_.back(); }
+
+  /// Index of the segment containing t (t clamped to [t_0, t_N]); the last segment owns t_N.
+  std::size_t segment_index(Scalar t) const noexcept {
+    if (coefficients_.size() <= 1 || !(t >= times_[1])) return 0;  // also NaN
+    // First breakpoint strictly greater than t among t_1..t_{N-1}; the segment starts before it.
+    const auto first = times_.begin() + 1;
+    const auto last = times_.end() - 1;
+    const auto it = std::upper_bound(first, last, t);
+    return static_cast<std::size_t>(it - first);
+  }
+
+  /// Value and derivatives 0..4 at t (column k = k-th derivative). Outside [t_0, t_N]: the end
+  /// value and zero derivatives.
+  Derivatives sample(Scalar t) const noexcept {
+    if (empty()) return Derivatives::Zero();
+    if (!(t > times_.front())) return held(0, Scalar(0));  // also NaN
+    if (!(t < times_.back())) return held(coefficients_.size() - 1, Scalar(1));
+    return sample_segment(segment_index(t), t);
+  }
+
+  /// Same as sample(t) but starts the search at a caller-owned cursor `hint` (a segment index,
+  /// updated on return). Walks forwards or backwards from the hint, so successive calls with
+  /// slowly increasing t cost O(1). The polynomial itself stays const and shareable.
+  Derivatives sample(Scalar t, std::size_t& hint) const noexcept {
+    if (empty()) return Derivatives::Zero();
+    if (!(t > times_.front())) {
+      hint = 0;
+      return held(0, Scalar(0));
+    }
+    if (!(t < times_.back())) {
+      hint = coefficients_.size() - 1;
+      return held(hint, Scalar(1));
+    }
+    std::size_t i = hint < coefficients_.size() ? hint : coefficients_.size() - 1;
+    while (t < times_[i]) --i;          // t > t_0 bounds this walk
+    while (!(t < times_[i + 1])) ++i;   // t < t_N bounds this walk
+    hint = i;
+    return sample_segment(i, t);
+  }
+
+  /// k-th time derivative at t. k = 0..4 are the sampled derivatives; k up to 7 (the highest
+  /// degree) is also exact, larger k give zero. Negative k is not a derivative and gives zero.
+  /// Outside [t_0, t_N]: the end value for k = 0, zero for k >= 1.
+  Vector evaluate(Scalar t, int k) const noexcept {
+    if (empty() || k < 0 || k > kMaxPolynomialDegree) return Vector::Zero();
+    std::size_t i = 0;
+    Scalar tau = Scalar(0);
+    if (!(t > times_.front())) {
+      if (k > 0) return Vector::Zero();
+    } else if (!(t < times_.back())) {
+      if (k > 0) return Vector::Zero();
+      i = coefficients_.size() - 1;
+      tau = Scalar(1);
+    } else {
+      i = segment_index(t);
+      tau = (t - times_[i]) * inverse_durations_[i];
+    }
+    const Coefficients& c = coefficients_[i];
+    Vector result = Vector::Zero();
+    for (int m = kMaxPolynomialDegree; m >= k; --m) {  // Horner in tau
+      result = result * tau + c.col(m) * Scalar(detail::falling_factorial(m, k));
+    }
+    Scalar scale = Scalar(1);
+    for (int j = 0; j < k; ++j) scale *= inverse_durations_[i];  // d/dt = (1/T) d/dtau
+    return result * scale;
+  }
+
+  /// Closed-form integral over [t_0, t_N] of |d^r p / dt^r|^2 (summed over the D dimensions), for
+  /// r = 0..4: sum_i T_i^(1-2r) c_i' G_r c_i with the exact monomial Gram matrix G_r (eq (T2)).
+  /// Setup-time helper (uses std::pow); returns NaN for r outside [0, 4].
+  Scalar squared_derivative_integral(int r) const noexcept {
+    if (r < 0 || r > kMaxDerivativeOrder) return std::numeric_limits<Scalar>::quiet_NaN();
+    const auto& gram = detail::MonomialGram<Scalar>::get().gram[r];
+    Scalar total = Scalar(0);
+    for (std::size_t i = 0; i < coefficients_.size(); ++i) {
+      const Scalar duration = times_[i + 1] - times_[i];
+      const Scalar weight = std::pow(duration, Scalar(1 - 2 * r));
+      total += weight * (coefficients_[i] * gram * coefficients_[i].transpose()).trace();
+    }
+    return total;
+  }
+
+ private:
+  Derivatives held(std::size_t i, Scalar tau) const noexcept {
+    Derivatives out = Derivatives::Zero();
+    const Coefficients& c = coefficients_[i];
+    Vector value = c.col(kMaxPolynomialDegree);
+    for (int m = kMaxPolynomialDegree - 1; m >= 0; --m) value = value * tau + c.col(m);
+    out.col(0) = value;
+    return out;
+  }
+
+  Derivatives sample_segment(std::size_t i, Scalar t) const noexcept {
+    const Scalar inverse_duration = inverse_durations_[i];
+    const Scalar tau = (t - times_[i]) * inverse_duration;
+    // weights(m, k) = falling(m, k) tau^(m-k) / T^k, so that column k of c * weights is the k-th
+    // time derivative (chain rule d/dt = (1/T) d/dtau on eq (T1)).
+    Scalar power[kPolynomialCoefficients];
+    power[0] = Scalar(1);
+    for (int m = 1; m < kPolynomialCoefficients; ++m) power[m] = power[m - 1] * tau;
+    Eigen::Matrix<Scalar, kPolynomialCoefficients, kSampledDerivatives> weights;
+    Scalar scale = Scalar(1);
+    for (int k = 0; k < kSampledDerivatives; ++k) {
+      for (int m = 0; m < kPolynomialCoefficients; ++m) {
+        weights(m, k) =
+            m < k ? Scalar(0) : Scalar(detail::falling_factorial(m, k)) * power[m - k] * scale;
+      }
+      scale *= inverse_duration;
+    }
+    return coefficients_[i] * weights;
+  }
+
+  std::vector<Scalar> times_;
+  std::vector<Scalar> inverse_durations_;
+  std::vector<Coefficients> coefficients_;
+};
+
+/// Builds the piecewise polynomial of degree 2*order-1 that takes the given derivatives
+/// 0..order-1 at every breakpoint (piecewise Hermite interpolation): segment i uses
+/// c_i = Hermite(order) * [T^j p^(j)(t_i); T^j p^(j)(t_{i+1})] (eq (T4)), so derivatives
+/// 0..order-1 are continuous by construction. `derivatives[k]` column j is p^(j)(t_k); columns
+/// >= order are ignored. Non-throwing: returns what is wrong (and leaves `out` unchanged).
+template <typename Scalar, int D>
+ValidationError piecewise_hermite(const std::vector<Scalar>& times,
+                                  const std::vector<Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>>&
+                                      derivatives,
+                                  int order, PiecewisePolynomial<Scalar, D>& out);
+
+namespace detail {
+
+template <typename Scalar, int D, int R>
+void hermite_segment(Scalar duration,
+                     const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& left,
+                     const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& right,
+                     typename PiecewisePolynomial<Scalar, D>::Coefficients& block) {
+  const auto& tables = HermiteTables<Scalar, R>::get();
+  Eigen::Matrix<Scalar, 2 * R, D> end_data;
+  Scalar power = Scalar(1);
+  for (int j = 0; j < R; ++j) {  // normalised end data T^j p^(j)
+    end_data.row(j) = power * left.col(j).transpose();
+    end_data.row(R + j) = power * right.col(j).transpose();
+    power *= duration;
+  }
+  block.setZero();
+  block.template leftCols<2 * R>() = (tables.coefficients * end_data).transpose();
+}
+
+}  // namespace detail
+
+template <typename Scalar, int D>
+ValidationError piecewise_hermite(
+    const std::vector<Scalar>& times,
+    const std::vector<Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>>& derivatives, int order,
+    PiecewisePolynomial<Scalar, D>& out) {
+  if (order < 1 || order > kMaxDerivativeOrder) {
+    return ValidationError::make("order", double(order), "an integer in [1, 4]");
+  }
+  if (derivatives.size() != times.size()) {
+    return ValidationError::make("derivatives.size", double(derivatives.size()),
+                                 "one derivative block per breakpoint (times.size)");
+  }
+  if (times.size() < 2) {
+    return ValidationError::make("times.size", double(times.size()), "at least 2 breakpoints");
+  }
+  std::vector<typename PiecewisePolynomial<Scalar, D>::Coefficients> blocks(times.size() - 1);
+  for (std::size_t i = 0; i + 1 < times.size(); ++i) {
+    const Scalar duration = times[i + 1] - times[i];
+    switch (order) {
+      case 1:
+        detail::hermite_segment<Scalar, D, 1>(duration, derivatives[i], derivatives[i + 1],
+                                              blocks[i]);
+        break;
+      case 2:
+        detail::hermite_segment<Scalar, D, 2>(duration, derivatives[i], derivatives[i + 1],
+                                              blocks[i]);
+        break;
+      case 3:
+        detail::hermite_segment<Scalar, D, 3>(duration, derivatives[i], derivatives[i + 1],
+                                              blocks[i]);
+        break;
+      default:
+        detail::hermite_segment<Scalar, D, 4>(duration, derivatives[i], derivatives[i + 1],
+                                              blocks[i]);
+        break;
+    }
+  }
+  return out.assign(times, std::move(blocks));
+}
+
+using PiecewisePolynomial3d = PiecewisePolynomial<double, 3>;
+using PiecewisePolynomial3f = PiecewisePolynomial<float, 3>;
+using PiecewisePolynomial1d = PiecewisePolynomial<double, 1>;
+using PiecewisePolynomial1f = PiecewisePolynomial<float, 1>;
+
+}  // namespace quadctl
