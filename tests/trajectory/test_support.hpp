@@ -41,21 +41,14 @@ inline void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double
 }
 
 /// k-th time derivative of segment i at its left (side 0) or right (side 1) end, from the
-/// coefficients alone: no search, so both one-sided limits at a breakpoint are exact.
+/// stored expansions alone: no search, so both one-sided limits at a breakpoint are available.
 template <typename Scalar, int D>
 Eigen::Matrix<Scalar, D, 1> end_derivative(const PiecewisePolynomial<Scalar, D>& p,
                                            std::size_t i, int side, int k) {
-  const auto& c = p.coefficients(i);
+  // The end expansion's k-th coefficient is q^(k)(1) / k!, the start expansion's q^(k)(0) / k!.
+  const auto& c = side == 0 ? p.coefficients(i) : p.end_coefficients(i);
   const Scalar duration = p.times()[i + 1] - p.times()[i];
-  Eigen::Matrix<Scalar, D, 1> value = Eigen::Matrix<Scalar, D, 1>::Zero();
-  if (side == 0) {
-    value = c.col(k) * Scalar(detail::falling_factorial(k, k));
-  } else {
-    for (int m = k; m < kPolynomialCoefficients; ++m) {
-      value += c.col(m) * Scalar(detail::falling_factorial(m, k));
-    }
-  }
-  return value / std::pow(duration, Scalar(k));
+  return c.col(k) * Scalar(detail::falling_factorial(k, k)) / std::pow(duration, Scalar(k));
 }
 
 /// Paper Section 4 (design notes): position and velocity fixed at every waypoint.

@@ -38,7 +38,9 @@ constexpr long long falling_factorial(int m, int k) noexcept {
 /// Matrices of the normalised Hermite basis of order R (degree 2R-1 on tau in [0, 1]), built once
 /// per (Scalar, R) in long double from exact integer entries, then rounded to Scalar:
 ///  - `coefficients`: c = coefficients * [a_0..a_{R-1}, b_0..b_{R-1}] maps the end derivatives
-///    a_j = q^(j)(0), b_j = q^(j)(1) to the monomial coefficients c_0..c_{2R-1} of q;
+///    a_j = q^(j)(0), b_j = q^(j)(1) to the monomial coefficients c_0..c_{2R-1} of q in tau;
+///  - `right`: the same for the expansion about tau = 1, in sigma = tau - 1 (eq (T1'));
+///    rows j < R of both are the exact unit rows 1/j! so end values are reproduced exactly;
 ///  - `cost`: integral_0^1 (q^(R))^2 dtau = d' * cost * d for those end data d (the Hessian of
 ///    the segment cost in the normalised basis; docs/trajectory.md, eq (T3)).
 template <typename Scalar, int R>
@@ -47,6 +49,7 @@ struct HermiteTables {
   static constexpr int kSize = 2 * R;
   using Matrix = Eigen::Matrix<Scalar, kSize, kSize>;
   Matrix coefficients;
+  Matrix right;
   Matrix cost;
 
   static const HermiteTables& get() {
@@ -96,8 +99,26 @@ struct HermiteTables {
       }
     }
     const Long cost = inverse.transpose() * gram * inverse;
+    // Taylor shift tau^m = sum_l binom(m, l) sigma^l: coefficients about tau = 1.
+    Long shift = Long::Zero();
+    for (int m = 0; m < kSize; ++m) {
+      long double binomial = 1.0L;
+      for (int l = 0; l <= m; ++l) {
+        shift(l, m) = binomial;
+        binomial = binomial * static_cast<long double>(m - l) / static_cast<long double>(l + 1);
+      }
+    }
+    Long right = shift * inverse;
+    for (int j = 0; j < R; ++j) {  // exact: c_j = a_j / j!, e_j = b_j / j!
+      const long double unit = 1.0L / static_cast<long double>(falling_factorial(j, j));
+      inverse.row(j).setZero();
+      inverse(j, j) = unit;
+      right.row(j).setZero();
+      right(j, R + j) = unit;
+    }
     HermiteTables tables;
     tables.coefficients = inverse.template cast<Scalar>();
+    tables.right = right.template cast<Scalar>();
     tables.cost = (0.5L * (cost + cost.transpose())).template cast<Scalar>();
     return tables;
   }
@@ -109,6 +130,8 @@ template <typename Scalar>
 struct MonomialGram {
   using Matrix = Eigen::Matrix<Scalar, kPolynomialCoefficients, kPolynomialCoefficients>;
   Matrix gram[kMaxDerivativeOrder + 1];
+  /// Taylor shift to the segment end: e = c * shift, shift(m, l) = binom(m, l) (integers).
+  Matrix shift;
 
   static const MonomialGram& get() {
     static const MonomialGram table = build();
@@ -118,6 +141,14 @@ struct MonomialGram {
  private:
   static MonomialGram build() {
     MonomialGram table;
+    table.shift.setZero();
+    for (int m = 0; m < kPolynomialCoefficients; ++m) {
+      long long binomial = 1;
+      for (int l = 0; l <= m; ++l) {
+        table.shift(m, l) = static_cast<Scalar>(binomial);
+        binomial = binomial * (m - l) / (l + 1);
+      }
+    }
     for (int r = 0; r <= kMaxDerivativeOrder; ++r) {
       table.gram[r].setZero();
       for (int m = r; m < kPolynomialCoefficients; ++m) {
@@ -136,18 +167,26 @@ struct MonomialGram {
 }  // namespace detail
 
 /// A piecewise polynomial p: [t_0, t_N] -> R^D made of N segments. Segment i covers
-/// [t_i, t_{i+1}] and is stored as p(t) = sum_m c_{i,m} tau^m with tau = (t - t_i) / T_i,
-/// T_i = t_{i+1} - t_i (eq (T1)): a D x 8 block of coefficients per segment, unused high-degree
-/// columns zero.
+/// [t_i, t_{i+1}] and is stored twice in normalised time tau = (t - t_i) / T_i,
+/// T_i = t_{i+1} - t_i: as p = sum_m c_{i,m} tau^m (eq (T1)) and as p = sum_m e_{i,m} sigma^m
+/// with sigma = tau - 1 (eq (T1')), each a fixed D x 8 block (unused high-degree columns zero).
+/// The first half of a segment is evaluated from the expansion about its start, the second half
+/// from the expansion about its end. So the values at both ends are the stored leading
+/// coefficients themselves, not a sum of large terms that cancel: when a short segment meets a
+/// long one, the exact optimum has end derivatives of order L / h^j that make the long
+/// segment's normalised coefficients ~1e10 L (docs/trajectory.md, "Conditioning"), and a
+/// one-sided expansion would lose waypoint accuracy to that cancellation.
 ///
 /// Evaluation (`sample`, `evaluate`) is `noexcept`, allocation-free, const and keeps no cache, so
 /// one object may be sampled from several threads at once. The segment is found by binary search
 /// over the breakpoints (O(log N)); a flight loop that wants O(1) can keep its own cursor and use
 /// `sample(t, hint)`.
 ///
-/// Outside [t_0, t_N] the polynomial holds its end value and reports zero derivatives (a vehicle
-/// that finished a rest-to-rest trajectory hovers there). A non-finite t (NaN or -inf) yields the
-/// start value, +inf the end value. An empty polynomial evaluates to zero.
+/// On the closed interval [t_0, t_N] the polynomial and its derivatives are evaluated (at t_N
+/// from the last segment). Strictly outside it holds its end value and reports zero derivatives
+/// (a vehicle that finished a rest-to-rest trajectory hovers there). NaN and -inf yield the start
+/// value, +inf the end value, always with zero derivatives. An empty polynomial evaluates to
+/// zero.
 template <typename Scalar, int D>
 class PiecewisePolynomial {
  public:
@@ -168,15 +207,28 @@ class PiecewisePolynomial {
   }
 #endif
 
-  /// Non-throwing setup: checks that there are at least two breakpoints, all finite and strictly
-  /// increasing, exactly one block per segment, all coefficients finite. On error `*this` is left
-  /// unchanged and the error names the offending entry.
+  /// Non-throwing setup from coefficients about each segment's start (monomials in tau): checks
+  /// that there are at least two breakpoints, all finite and strictly increasing, exactly one
+  /// block per segment, all coefficients finite. The expansion about each segment's end is
+  /// derived by a Taylor shift. On error `*this` is left unchanged and the error names the entry.
   ValidationError assign(std::vector<Scalar> times, std::vector<Coefficients> coefficients) {
+    std::vector<Coefficients> end(coefficients.size());
+    for (std::size_t i = 0; i < coefficients.size(); ++i) {
+      end[i] = coefficients[i] * detail::MonomialGram<Scalar>::get().shift;
+    }
+    return assign_expansions(std::move(times), std::move(coefficients), std::move(end));
+  }
+
+  /// Non-throwing setup from both expansions of every segment: `start[i]` in tau and `end[i]` in
+  /// sigma = tau - 1. They must describe the same polynomial (piecewise_hermite() builds both
+  /// from end derivatives, exactly at the ends); this is not checked beyond finiteness.
+  ValidationError assign_expansions(std::vector<Scalar> times, std::vector<Coefficients> start,
+                                    std::vector<Coefficients> end) {
     if (times.size() < 2) {
       return ValidationError::make("times.size", double(times.size()), "at least 2 breakpoints");
     }
-    if (coefficients.size() + 1 != times.size()) {
-      return ValidationError::make("coefficients.size", double(coefficients.size()),
+    if (start.size() + 1 != times.size() || end.size() != start.size()) {
+      return ValidationError::make("coefficients.size", double(start.size()),
                                    "times.size - 1 coefficient blocks");
     }
     for (std::size_t i = 0; i < times.size(); ++i) {
@@ -195,14 +247,15 @@ class PiecewisePolynomial {
             .within("times", int(i));
       }
     }
-    for (std::size_t i = 0; i < coefficients.size(); ++i) {
-      if (!coefficients[i].allFinite()) {
+    for (std::size_t i = 0; i < start.size(); ++i) {
+      if (!start[i].allFinite() || !end[i].allFinite()) {
         return ValidationError::make("value", 0.0, "finite coefficients")
             .within("coefficients", int(i));
       }
     }
     times_ = std::move(times);
-    coefficients_ = std::move(coefficients);
+    coefficients_ = std::move(start);
+    end_coefficients_ = std::move(end);
     inverse_durations_.resize(coefficients_.size());
     for (std::size_t i = 0; i < coefficients_.size(); ++i) {
       inverse_durations_[i] = Scalar(1) / (times_[i + 1] - times_[i]);
@@ -215,8 +268,12 @@ class PiecewisePolynomial {
   std::size_t segment_count() const noexcept { return coefficients_.size(); }
   /// Breakpoints t_0..t_N.
   const std::vector<Scalar>& times() const noexcept { return times_; }
-  /// Coefficient block of segment i (normalised time).
+  /// Coefficient block of segment i about its start: monomials in tau.
   const Coefficients& coefficients(std::size_t i) const noexcept { return coefficients_[i]; }
+  /// Coefficient block of segment i about its end: monomials in sigma = tau - 1.
+  const Coefficients& end_coefficients(std::size_t i) const noexcept {
+    return end_coefficients_[i];
+  }
   Scalar start_time() const noexcept { return empty() ? Scalar(0) : times_.front(); }
   Scalar end_time() const noexcept { return empty() ? Scalar(0) : times_.back(); }
 
@@ -230,12 +287,12 @@ class PiecewisePolynomial {
     return static_cast<std::size_t>(it - first);
   }
 
-  /// Value and derivatives 0..4 at t (column k = k-th derivative). Outside [t_0, t_N]: the end
-  /// value and zero derivatives.
+  /// Value and derivatives 0..4 at t (column k = k-th derivative). Strictly outside [t_0, t_N]:
+  /// the end value and zero derivatives.
   Derivatives sample(Scalar t) const noexcept {
     if (empty()) return Derivatives::Zero();
-    if (!(t > times_.front())) return held(0, Scalar(0));  // also NaN
-    if (!(t < times_.back())) return held(coefficients_.size() - 1, Scalar(1));
+    if (!(t >= times_.front())) return held(0, false);  // also NaN
+    if (t > times_.back()) return held(coefficients_.size() - 1, true);
     return sample_segment(segment_index(t), t);
   }
 
@@ -244,31 +301,32 @@ class PiecewisePolynomial {
   /// slowly increasing t cost O(1). The polynomial itself stays const and shareable.
   Derivatives sample(Scalar t, std::size_t& hint) const noexcept {
     if (empty()) return Derivatives::Zero();
-    if (!(t > times_.front())) {
+    const std::size_t last = coefficients_.size() - 1;
+    if (!(t >= times_.front())) {
       hint = 0;
-      return held(0, Scalar(0));
+      return held(0, false);
     }
-    if (!(t < times_.back())) {
-      hint = coefficients_.size() - 1;
-      return held(hint, Scalar(1));
+    if (t > times_.back()) {
+      hint = last;
+      return held(last, true);
     }
-    std::size_t i = hint < coefficients_.size() ? hint : coefficients_.size() - 1;
-    while (t < times_[i]) --i;          // t > t_0 bounds this walk
-    while (!(t < times_[i + 1])) ++i;   // t < t_N bounds this walk
+    std::size_t i = hint < last ? hint : last;
+    while (t < times_[i]) --i;                      // t >= t_0 bounds this walk
+    while (i < last && !(t < times_[i + 1])) ++i;
     hint = i;
     return sample_segment(i, t);
   }
 
   /// k-th time derivative at t. k = 0..4 are the sampled derivatives; k up to 7 (the highest
   /// degree) is also exact, larger k give zero. Negative k is not a derivative and gives zero.
-  /// Outside [t_0, t_N]: the end value for k = 0, zero for k >= 1.
+  /// Strictly outside [t_0, t_N]: the end value for k = 0, zero for k >= 1.
   Vector evaluate(Scalar t, int k) const noexcept {
     if (empty() || k < 0 || k > kMaxPolynomialDegree) return Vector::Zero();
     std::size_t i = 0;
     Scalar tau = Scalar(0);
-    if (!(t > times_.front())) {
+    if (!(t >= times_.front())) {  // before t_0, or NaN
       if (k > 0) return Vector::Zero();
-    } else if (!(t < times_.back())) {
+    } else if (t > times_.back()) {
       if (k > 0) return Vector::Zero();
       i = coefficients_.size() - 1;
       tau = Scalar(1);
@@ -276,10 +334,12 @@ class PiecewisePolynomial {
       i = segment_index(t);
       tau = (t - times_[i]) * inverse_durations_[i];
     }
-    const Coefficients& c = coefficients_[i];
+    const bool first_half = tau <= Scalar(0.5);
+    const Coefficients& c = first_half ? coefficients_[i] : end_coefficients_[i];
+    const Scalar x = first_half ? tau : tau - Scalar(1);
     Vector result = Vector::Zero();
-    for (int m = kMaxPolynomialDegree; m >= k; --m) {  // Horner in tau
-      result = result * tau + c.col(m) * Scalar(detail::falling_factorial(m, k));
+    for (int m = kMaxPolynomialDegree; m >= k; --m) {  // Horner in tau or sigma
+      result = result * x + c.col(m) * Scalar(detail::falling_factorial(m, k));
     }
     Scalar scale = Scalar(1);
     for (int j = 0; j < k; ++j) scale *= inverse_durations_[i];  // d/dt = (1/T) d/dtau
@@ -302,23 +362,23 @@ class PiecewisePolynomial {
   }
 
  private:
-  Derivatives held(std::size_t i, Scalar tau) const noexcept {
+  /// The end value of segment i (its start when at_end is false) and zero derivatives.
+  Derivatives held(std::size_t i, bool at_end) const noexcept {
     Derivatives out = Derivatives::Zero();
-    const Coefficients& c = coefficients_[i];
-    Vector value = c.col(kMaxPolynomialDegree);
-    for (int m = kMaxPolynomialDegree - 1; m >= 0; --m) value = value * tau + c.col(m);
-    out.col(0) = value;
+    out.col(0) = at_end ? end_coefficients_[i].col(0) : coefficients_[i].col(0);
     return out;
   }
 
   Derivatives sample_segment(std::size_t i, Scalar t) const noexcept {
     const Scalar inverse_duration = inverse_durations_[i];
     const Scalar tau = (t - times_[i]) * inverse_duration;
-    // weights(m, k) = falling(m, k) tau^(m-k) / T^k, so that column k of c * weights is the k-th
-    // time derivative (chain rule d/dt = (1/T) d/dtau on eq (T1)).
+    const bool first_half = tau <= Scalar(0.5);
+    const Scalar x = first_half ? tau : tau - Scalar(1);  // tau or sigma (eqs (T1), (T1'))
+    // weights(m, k) = falling(m, k) x^(m-k) / T^k, so that column k of c * weights is the k-th
+    // time derivative (chain rule d/dt = (1/T) d/dtau).
     Scalar power[kPolynomialCoefficients];
     power[0] = Scalar(1);
-    for (int m = 1; m < kPolynomialCoefficients; ++m) power[m] = power[m - 1] * tau;
+    for (int m = 1; m < kPolynomialCoefficients; ++m) power[m] = power[m - 1] * x;
     Eigen::Matrix<Scalar, kPolynomialCoefficients, kSampledDerivatives> weights;
     Scalar scale = Scalar(1);
     for (int k = 0; k < kSampledDerivatives; ++k) {
@@ -328,12 +388,13 @@ class PiecewisePolynomial {
       }
       scale *= inverse_duration;
     }
-    return coefficients_[i] * weights;
+    return (first_half ? coefficients_[i] : end_coefficients_[i]) * weights;
   }
 
   std::vector<Scalar> times_;
   std::vector<Scalar> inverse_durations_;
-  std::vector<Coefficients> coefficients_;
+  std::vector<Coefficients> coefficients_;      // about each segment's start, in tau
+  std::vector<Coefficients> end_coefficients_;  // about each segment's end, in sigma = tau - 1
 };
 
 /// Builds the piecewise polynomial of degree 2*order-1 that takes the given derivatives
@@ -353,7 +414,8 @@ template <typename Scalar, int D, int R>
 void hermite_segment(Scalar duration,
                      const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& left,
                      const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& right,
-                     typename PiecewisePolynomial<Scalar, D>::Coefficients& block) {
+                     typename PiecewisePolynomial<Scalar, D>::Coefficients& block,
+                     typename PiecewisePolynomial<Scalar, D>::Coefficients& end_block) {
   const auto& tables = HermiteTables<Scalar, R>::get();
   Eigen::Matrix<Scalar, 2 * R, D> end_data;
   Scalar power = Scalar(1);
@@ -364,6 +426,8 @@ void hermite_segment(Scalar duration,
   }
   block.setZero();
   block.template leftCols<2 * R>() = (tables.coefficients * end_data).transpose();
+  end_block.setZero();
+  end_block.template leftCols<2 * R>() = (tables.right * end_data).transpose();
 }
 
 }  // namespace detail
@@ -384,28 +448,29 @@ ValidationError piecewise_hermite(
     return ValidationError::make("times.size", double(times.size()), "at least 2 breakpoints");
   }
   std::vector<typename PiecewisePolynomial<Scalar, D>::Coefficients> blocks(times.size() - 1);
+  std::vector<typename PiecewisePolynomial<Scalar, D>::Coefficients> end_blocks(times.size() - 1);
   for (std::size_t i = 0; i + 1 < times.size(); ++i) {
     const Scalar duration = times[i + 1] - times[i];
     switch (order) {
       case 1:
         detail::hermite_segment<Scalar, D, 1>(duration, derivatives[i], derivatives[i + 1],
-                                              blocks[i]);
+                                              blocks[i], end_blocks[i]);
         break;
       case 2:
         detail::hermite_segment<Scalar, D, 2>(duration, derivatives[i], derivatives[i + 1],
-                                              blocks[i]);
+                                              blocks[i], end_blocks[i]);
         break;
       case 3:
         detail::hermite_segment<Scalar, D, 3>(duration, derivatives[i], derivatives[i + 1],
-                                              blocks[i]);
+                                              blocks[i], end_blocks[i]);
         break;
       default:
         detail::hermite_segment<Scalar, D, 4>(duration, derivatives[i], derivatives[i + 1],
-                                              blocks[i]);
+                                              blocks[i], end_blocks[i]);
         break;
     }
   }
-  return out.assign(times, std::move(blocks));
+  return out.assign_expansions(times, std::move(blocks), std::move(end_blocks));
 }
 
 using PiecewisePolynomial3d = PiecewisePolynomial<double, 3>;
