@@ -19,12 +19,18 @@ Eigen::Matrix<double, 3, 5> position_derivatives(const FlatOutput<double>& out) 
   return d;
 }
 
-/// Each derivative matches the 4th-order central difference of the one below it.
+/// Each derivative matches the 4th-order central difference of the one below it. The stencil
+/// stays off the `joins` (where a blend starts or ends, the snap is only continuous, so the
+/// difference of the jerk there is not 4th-order accurate).
 template <typename Reference>
-double worst_difference_mismatch(const Reference& reference, double t0, double t1) {
+double worst_difference_mismatch(const Reference& reference, double t0, double t1,
+                                 std::vector<double> joins) {
   const double h = 1e-3;
   double worst = 0.0;
   for (double t = t0; t <= t1; t += 0.0137) {
+    bool near_join = false;
+    for (double join : joins) near_join = near_join || std::fabs(t - join) < 3 * h;
+    if (near_join) continue;
     const auto m2 = position_derivatives(reference.sample(t - 2 * h));
     const auto m1 = position_derivatives(reference.sample(t - h));
     const auto p1 = position_derivatives(reference.sample(t + h));
@@ -49,10 +55,13 @@ TEST(SmoothStep9, EndConditionsAndDerivatives) {
   // Just inside the ends the polynomial itself reaches the same values (continuity, C4).
   const auto inside0 = detail::smooth_step9(1e-7);
   const auto inside1 = detail::smooth_step9(1.0 - 1e-7);
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < 4; ++k) {
     EXPECT_NEAR(inside0[k], 0.0, 1e-9) << k;
     EXPECT_NEAR(inside1[k], k == 0 ? 1.0 : 0.0, 1e-9) << k;
   }
+  // The snap vanishes linearly: fourth derivative = 126 * 120 sigma + O(sigma^2).
+  EXPECT_NEAR(inside0[4], 15120.0 * 1e-7, 1e-8);
+  EXPECT_NEAR(inside1[4], -15120.0 * 1e-7, 1e-8);
   // s' = 630 s^4 (1 - s)^4 and s'' = 2520 s^3 (1 - s)^3 (1 - 2 s).
   for (double s = 0.01; s < 1.0; s += 0.01) {
     const auto v = detail::smooth_step9(s);
@@ -100,7 +109,7 @@ TEST(CircleReference, PaperCircleGeometryAndClimb) {
   EXPECT_EQ(circle.sample(5.0).position.z(), 0.7);
   EXPECT_NEAR(circle.sample(2.5).position.z(), 0.35, 1e-15);
   EXPECT_EQ(circle.sample(30.0).velocity.z(), 0.0);
-  EXPECT_LT(worst_difference_mismatch(circle, -2.0, 8.0), 1e-7);
+  EXPECT_LT(worst_difference_mismatch(circle, -2.0, 8.0, {0.0, 5.0}), 1e-7);
 }
 
 TEST(CircleReference, GeneralCircleDerivativesAndSmoothClimbEnds) {
@@ -115,7 +124,7 @@ TEST(CircleReference, GeneralCircleDerivativesAndSmoothClimbEnds) {
   circle.climb_start = 1.0;
   circle.climb_duration = 3.0;
   ASSERT_FALSE(circle.check());
-  EXPECT_LT(worst_difference_mismatch(circle, -1.0, 6.0), 1e-6);
+  EXPECT_LT(worst_difference_mismatch(circle, -1.0, 6.0, {1.0, 4.0}), 1e-6);
   // At both ends of the climb every vertical derivative 1..4 is zero (C4 join).
   for (double t : {1.0, 4.0}) {
     const auto out = circle.sample(t);
@@ -164,7 +173,7 @@ TEST(LineReference, RestToRestAlongTheSegment) {
   EXPECT_EQ(line.sample(7.0).snap, Eigen::Vector3d::Zero());
   // Peak speed mid-way: |delta| s'(1/2) / T = 5 * 630 / 256 / 5.
   EXPECT_NEAR(line.sample(4.5).velocity.norm(), 630.0 / 256.0, 1e-13);
-  EXPECT_LT(worst_difference_mismatch(line, 1.0, 8.0), 1e-6);
+  EXPECT_LT(worst_difference_mismatch(line, 1.0, 8.0, {2.0, 7.0}), 1e-6);
   line.duration = -1.0;
   EXPECT_STREQ(line.check().field, "duration");
   line.duration = 1.0;

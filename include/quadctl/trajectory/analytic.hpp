@@ -25,15 +25,24 @@ Eigen::Matrix<Scalar, 5, 1> smooth_step9(Scalar sigma) noexcept {
     out[0] = Scalar(1);
     return out;
   }
+  // s(sigma) = 1 - s(1 - sigma): evaluate on the nearer half, so the value near 1 does not
+  // come from cancelling large terms, and the blend is exactly symmetric.
+  const bool upper = sigma > Scalar(0.5);
+  const Scalar x = upper ? Scalar(1) - sigma : sigma;
   static constexpr double kCoefficients[10] = {0, 0, 0, 0, 0, 126, -420, 540, -315, 70};
   for (int k = 0; k < 5; ++k) {
     Scalar value = Scalar(0);
     for (int m = 9; m >= k; --m) {  // Horner on the k-th derivative's coefficients
       double factor = kCoefficients[m];
       for (int i = 0; i < k; ++i) factor *= double(m - i);
-      value = value * sigma + Scalar(factor);
+      value = value * x + Scalar(factor);
     }
     out[k] = value;
+  }
+  if (upper) {  // d^k/dsigma^k [1 - s(1 - sigma)] = (-1)^(k+1) s^(k)(1 - sigma)
+    out[0] = Scalar(1) - out[0];
+    out[2] = -out[2];
+    out[4] = -out[4];
   }
   return out;
 }
