@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <string>
@@ -16,6 +17,13 @@ using test::end_derivative;
 using test::fixed_value;
 using test::paper_waypoints;
 using test::random_problem;
+
+/// "1.23e-14": RecordProperty with enough digits for the accuracy figures in docs/.
+std::string scientific(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3g", value);
+  return text;
+}
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -187,7 +195,7 @@ TEST(MinimumDerivative, AgreesWithAnIndependentDenseKktSolve) {
     }
   }
   EXPECT_LT(worst, 1e-8);
-  RecordProperty("worst_relative_difference", std::to_string(worst));
+  RecordProperty("worst_relative_difference", scientific(worst));
 }
 
 /// The knot derivatives 0..3 of a solution, read back from its coefficients.
@@ -297,8 +305,8 @@ TEST(MinimumDerivative, PaperSectionFourWaypoints) {
     EXPECT_LT((p.sample(waypoint.time).col(0) - waypoint.position).norm(), 1e-12);
     EXPECT_LT((p.sample(waypoint.time).col(1) - *waypoint.velocity).norm(), 1e-12);
   }
-  RecordProperty("constraint_violation", std::to_string(constraint_violation(w, p, 4)));
-  RecordProperty("c5_violation", std::to_string(c5));
+  RecordProperty("constraint_violation", scientific(constraint_violation(w, p, 4)));
+  RecordProperty("c5_violation", scientific(c5));
 }
 
 TEST(MinimumDerivative, FreeDerivativesGiveTheNaturalSmoothness) {
@@ -364,9 +372,9 @@ TEST(MinimumDerivative, MixedShortAndLongSegmentsStayExact) {
   EXPECT_LT(constraint, 1e-9);
   EXPECT_LT(continuity, 1e-9);
   EXPECT_LT(smooth, 1e-8);
-  RecordProperty("mixed_continuity", std::to_string(continuity));
-  RecordProperty("mixed_constraint", std::to_string(constraint));
-  RecordProperty("mixed_c6", std::to_string(smooth));
+  RecordProperty("mixed_continuity", scientific(continuity));
+  RecordProperty("mixed_constraint", scientific(constraint));
+  RecordProperty("mixed_c6", scientific(smooth));
   for (int i = 1; i < 10; ++i) w[i].velocity = Eigen::Vector3d(box(rng), box(rng), box(rng)) * 0.1;
   const auto q = minimum_derivative_trajectory(w, 4);
   EXPECT_LT(constraint_violation(w, q, 4), 1e-9);
@@ -391,8 +399,8 @@ TEST(MinimumDerivative, HundredThousandSegments) {
   const auto q = minimum_derivative_trajectory(with_velocity, 4);
   EXPECT_LT(constraint_violation(with_velocity, q, 4), 1e-9);
   EXPECT_LT(continuity_violation(with_velocity, q, 5), 1e-9);
-  RecordProperty("n1e5_constraint", std::to_string(constraint));
-  RecordProperty("n1e5_c6", std::to_string(smooth));
+  RecordProperty("n1e5_constraint", scientific(constraint));
+  RecordProperty("n1e5_c6", scientific(smooth));
 }
 
 TEST(MinimumDerivative, CollinearWaypointsStayOnTheLine) {
