@@ -47,8 +47,12 @@ void solve(benchmark::State& state, bool with_velocity) {
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-void BM_MinSnapSolvePositionVelocity(benchmark::State& state) { solve(state, true); }
-void BM_MinSnapSolvePositionOnly(benchmark::State& state) { solve(state, false); }
+void BM_MinSnapSolvePositionVelocity(benchmark::State& state) {
+  solve(state, true);
+}
+void BM_MinSnapSolvePositionOnly(benchmark::State& state) {
+  solve(state, false);
+}
 BENCHMARK(BM_MinSnapSolvePositionVelocity)
     ->Arg(10)
     ->Arg(100)
@@ -57,10 +61,7 @@ BENCHMARK(BM_MinSnapSolvePositionVelocity)
     ->Arg(100000)
     ->Unit(benchmark::kMicrosecond)
     ->Complexity(benchmark::oN);
-BENCHMARK(BM_MinSnapSolvePositionOnly)
-    ->Arg(1000)
-    ->Arg(100000)
-    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MinSnapSolvePositionOnly)->Arg(1000)->Arg(100000)->Unit(benchmark::kMicrosecond);
 
 /// Sample times: random over the whole span (worst case for the search) or a 500 Hz sweep.
 std::vector<double> sample_times(double end, bool random) {
@@ -68,7 +69,8 @@ std::vector<double> sample_times(double end, bool random) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> when(0.0, end);
   for (std::size_t i = 0; i < times.size(); ++i) {
-    times[i] = random ? when(rng) : end * static_cast<double>(i) / static_cast<double>(times.size());
+    times[i] =
+        random ? when(rng) : end * static_cast<double>(i) / static_cast<double>(times.size());
   }
   return times;
 }

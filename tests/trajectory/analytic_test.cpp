@@ -29,7 +29,8 @@ double worst_difference_mismatch(const Reference& reference, double t0, double t
   double worst = 0.0;
   for (double t = t0; t <= t1; t += 0.0137) {
     bool near_join = false;
-    for (double join : joins) near_join = near_join || std::fabs(t - join) < 3 * h;
+    for (double join : joins)
+      near_join = near_join || std::fabs(t - join) < 3 * h;
     if (near_join) continue;
     const auto m2 = position_derivatives(reference.sample(t - 2 * h));
     const auto m1 = position_derivatives(reference.sample(t - h));

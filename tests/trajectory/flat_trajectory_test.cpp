@@ -22,8 +22,12 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace quadctl {
 namespace {
@@ -106,7 +110,8 @@ TEST(FlatTrajectory, YawUnwrapsToTheNearestEquivalentAngle) {
   for (int i = 0; i < 5; ++i) {
     EXPECT_NEAR(trajectory.sample(i).yaw, expected[i], 1e-12) << i;
   }
-  for (int i = 1; i < 5; ++i) EXPECT_LE(std::fabs(expected[i] - expected[i - 1]), kPi);
+  for (int i = 1; i < 5; ++i)
+    EXPECT_LE(std::fabs(expected[i] - expected[i - 1]), kPi);
   EXPECT_NEAR(unwrap_angle(0.1, 100.0), 0.1 + 16.0 * 2.0 * kPi, 1e-12);
   EXPECT_NEAR(unwrap_angle(-kPi + 0.01, kPi), kPi + 0.01, 1e-12);
 }
@@ -232,8 +237,7 @@ TEST(FlatTrajectory, RejectsBadInputNamingTheYawWaypoint) {
   order2.yaw_rest_at_waypoints = false;
   yaw = paper_yaw();
   yaw[1].acceleration = 0.0;
-  expect_error(position, yaw, order2, "yaw_waypoints[1].acceleration",
-               "below the minimised order");
+  expect_error(position, yaw, order2, "yaw_waypoints[1].acceleration", "below the minimised order");
   auto bad_position = position;
   bad_position[2].position[1] = std::numeric_limits<double>::infinity();
   expect_error(bad_position, paper_yaw(), options, "waypoints[2].position[1]", "finite");

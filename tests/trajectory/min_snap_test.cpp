@@ -32,7 +32,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 template <int D>
 double position_scale(const std::vector<WaypointConstraint<double, D>>& w) {
   double scale = 0.0;
-  for (const auto& p : w) scale = std::max(scale, p.position.cwiseAbs().maxCoeff());
+  for (const auto& p : w)
+    scale = std::max(scale, p.position.cwiseAbs().maxCoeff());
   return std::max(scale, 1.0);
 }
 
@@ -56,10 +57,9 @@ double constraint_violation(const std::vector<WaypointConstraint<double, D>>& w,
         // Derivative j of a trajectory of scale L over duration T is of order L / T^j.
         const double derivative_scale =
             std::max(scale / std::pow(duration, j), value->cwiseAbs().maxCoeff());
-        worst = std::max(worst, (end_derivative(p, segment, side, j) - *value)
-                                        .cwiseAbs()
-                                        .maxCoeff() /
-                                    derivative_scale);
+        worst =
+            std::max(worst, (end_derivative(p, segment, side, j) - *value).cwiseAbs().maxCoeff() /
+                                derivative_scale);
       }
     }
   }
@@ -78,8 +78,8 @@ double continuity_violation(const std::vector<WaypointConstraint<double, D>>& w,
     for (int j = 0; j <= highest; ++j) {
       const auto left = end_derivative(p, k - 1, 1, j);
       const auto right = end_derivative(p, k, 0, j);
-      const double derivative_scale =
-          std::max({scale / std::pow(h, j), left.cwiseAbs().maxCoeff(), right.cwiseAbs().maxCoeff()});
+      const double derivative_scale = std::max(
+          {scale / std::pow(h, j), left.cwiseAbs().maxCoeff(), right.cwiseAbs().maxCoeff()});
       worst = std::max(worst, (left - right).cwiseAbs().maxCoeff() / derivative_scale);
     }
   }
@@ -100,8 +100,8 @@ std::vector<Eigen::MatrixXd> dense_kkt_solution(const std::vector<WaypointConstr
   auto power_row = [&](double tau, int j, double duration) {
     Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(n);
     for (int m = j; m < n; ++m) {
-      row[m] = double(detail::falling_factorial(m, j)) * std::pow(tau, m - j) /
-               std::pow(duration, j);
+      row[m] =
+          double(detail::falling_factorial(m, j)) * std::pow(tau, m - j) / std::pow(duration, j);
     }
     return row;
   };
@@ -159,7 +159,8 @@ std::vector<Eigen::MatrixXd> dense_kkt_solution(const std::vector<WaypointConstr
   const Eigen::MatrixXd solution = kkt.fullPivLu().solve(rhs);
   EXPECT_LT((kkt * solution - rhs).norm(), 1e-9 * std::max(1.0, rhs.norm()));
   std::vector<Eigen::MatrixXd> result;
-  for (int i = 0; i < segments; ++i) result.push_back(solution.block(i * n, 0, n, D));
+  for (int i = 0; i < segments; ++i)
+    result.push_back(solution.block(i * n, 0, n, D));
   return result;
 }
 
@@ -187,8 +188,8 @@ TEST(MinimumDerivative, AgreesWithAnIndependentDenseKktSolve) {
           const double t = std::min(w[i].time + s, std::nextafter(w[i + 1].time, -kInf));
           const double scale = std::max(10.0 / std::pow(duration, k), expected.norm());
           const double difference = (p.evaluate(t, k) - expected).norm() / scale;
-          EXPECT_LT(difference, 1e-8) << "trial " << trial << " order " << order << " segment "
-                                      << i << " s " << s << " k " << k;
+          EXPECT_LT(difference, 1e-8) << "trial " << trial << " order " << order << " segment " << i
+                                      << " s " << s << " k " << k;
           worst = std::max(worst, difference);
         }
       }
@@ -204,8 +205,8 @@ std::vector<Eigen::Matrix<double, D, 4>> knot_derivatives(const PiecewisePolynom
   std::vector<Eigen::Matrix<double, D, 4>> knots(p.segment_count() + 1);
   for (std::size_t k = 0; k < knots.size(); ++k) {
     for (int j = 0; j < 4; ++j) {
-      knots[k].col(j) = k < p.segment_count() ? end_derivative(p, k, 0, j)
-                                              : end_derivative(p, k - 1, 1, j);
+      knots[k].col(j) =
+          k < p.segment_count() ? end_derivative(p, k, 0, j) : end_derivative(p, k - 1, 1, j);
     }
   }
   return knots;
@@ -375,7 +376,8 @@ TEST(MinimumDerivative, MixedShortAndLongSegmentsStayExact) {
   RecordProperty("mixed_continuity", scientific(continuity));
   RecordProperty("mixed_constraint", scientific(constraint));
   RecordProperty("mixed_c6", scientific(smooth));
-  for (int i = 1; i < 10; ++i) w[i].velocity = Eigen::Vector3d(box(rng), box(rng), box(rng)) * 0.1;
+  for (int i = 1; i < 10; ++i)
+    w[i].velocity = Eigen::Vector3d(box(rng), box(rng), box(rng)) * 0.1;
   const auto q = minimum_derivative_trajectory(w, 4);
   EXPECT_LT(constraint_violation(w, q, 4), 1e-9);
   EXPECT_LT(continuity_violation(w, q, 3), 1e-9);
@@ -416,7 +418,8 @@ TEST(MinimumDerivative, CollinearWaypointsStayOnTheLine) {
   for (double t = 0.0; t <= w.back().time; t += 0.01) {
     const auto s = p.sample(t);
     EXPECT_LT((s.col(0) - origin).cross(direction).norm(), 1e-12);
-    for (int k = 1; k < 5; ++k) EXPECT_LT(s.col(k).cross(direction).norm(), 1e-11);
+    for (int k = 1; k < 5; ++k)
+      EXPECT_LT(s.col(k).cross(direction).norm(), 1e-11);
   }
 }
 
@@ -433,7 +436,8 @@ TEST(MinimumDerivative, RepeatedPositionsAreAllowedWhenTimesDiffer) {
   EXPECT_LT(constraint_violation(w, p, 4), 1e-12);
   EXPECT_LT(continuity_violation(w, p, 6), 1e-10);
   // All positions equal: the constant trajectory, exactly zero cost.
-  for (auto& waypoint : w) waypoint.position = a;
+  for (auto& waypoint : w)
+    waypoint.position = a;
   const auto q = minimum_derivative_trajectory(w, 4);
   for (double t = 0.0; t <= 8.0; t += 0.1) {
     const auto s = q.sample(t);

@@ -23,8 +23,12 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace quadctl {
 namespace {
@@ -62,7 +66,8 @@ void expect_basis_reproduces_end_data() {
     for (int j = 0; j < R; ++j) {
       double at0 = c[j] * double(detail::falling_factorial(j, j));
       double at1 = 0.0;
-      for (int m = j; m < 2 * R; ++m) at1 += c[m] * double(detail::falling_factorial(m, j));
+      for (int m = j; m < 2 * R; ++m)
+        at1 += c[m] * double(detail::falling_factorial(m, j));
       EXPECT_NEAR(at0, basis == j ? 1.0 : 0.0, 1e-13) << "R " << R << " basis " << basis;
       EXPECT_NEAR(at1, basis == R + j ? 1.0 : 0.0, 1e-12) << "R " << R << " basis " << basis;
     }
@@ -85,7 +90,8 @@ double cost_matrix_quadrature_error(std::mt19937& rng) {
   double worst = 0.0;
   for (int trial = 0; trial < 20; ++trial) {
     Eigen::Matrix<double, 2 * R, 1> d;
-    for (int i = 0; i < 2 * R; ++i) d[i] = unit(rng);
+    for (int i = 0; i < 2 * R; ++i)
+      d[i] = unit(rng);
     const Eigen::Matrix<double, 2 * R, 1> c = tables.coefficients * d;
     double quadrature = 0.0;
     for (std::size_t q = 0; q < nodes.size(); ++q) {
@@ -174,7 +180,8 @@ TEST(PiecewisePolynomial, SegmentSearchAndHintAgreeWithDirectSampling) {
     times.push_back(times.back() + duration(rng));
     PiecewisePolynomial<double, 3>::Coefficients c;
     for (int r = 0; r < 3; ++r) {
-      for (int m = 0; m < 8; ++m) c(r, m) = unit(rng);
+      for (int m = 0; m < 8; ++m)
+        c(r, m) = unit(rng);
     }
     blocks.push_back(c);
   }
@@ -242,7 +249,8 @@ TEST(PiecewisePolynomial, ClosedFormSquaredDerivativeMatchesQuadrature) {
   for (std::size_t i = 0; i + 1 < times.size(); ++i) {
     PiecewisePolynomial<double, 2>::Coefficients c;
     for (int r = 0; r < 2; ++r) {
-      for (int m = 0; m < 8; ++m) c(r, m) = unit(rng);
+      for (int m = 0; m < 8; ++m)
+        c(r, m) = unit(rng);
     }
     blocks.push_back(c);
   }
@@ -272,7 +280,8 @@ TEST(PiecewiseHermite, ReproducesKnotDerivativesAndIsContinuous) {
     std::vector<Eigen::Matrix<double, 3, 4>> knots(times.size());
     for (auto& k : knots) {
       for (int r = 0; r < 3; ++r) {
-        for (int j = 0; j < 4; ++j) k(r, j) = unit(rng);
+        for (int j = 0; j < 4; ++j)
+          k(r, j) = unit(rng);
       }
     }
     PiecewisePolynomial<double, 3> p;

@@ -43,8 +43,8 @@ inline void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double
 /// k-th time derivative of segment i at its left (side 0) or right (side 1) end, from the
 /// stored expansions alone: no search, so both one-sided limits at a breakpoint are available.
 template <typename Scalar, int D>
-Eigen::Matrix<Scalar, D, 1> end_derivative(const PiecewisePolynomial<Scalar, D>& p,
-                                           std::size_t i, int side, int k) {
+Eigen::Matrix<Scalar, D, 1> end_derivative(const PiecewisePolynomial<Scalar, D>& p, std::size_t i,
+                                           int side, int k) {
   // The end expansion's k-th coefficient is q^(k)(1) / k!, the start expansion's q^(k)(0) / k!.
   const auto& c = side == 0 ? p.coefficients(i) : p.end_coefficients(i);
   const Scalar duration = p.times()[i + 1] - p.times()[i];
@@ -84,11 +84,13 @@ std::vector<WaypointConstraint<double, D>> random_problem(std::mt19937& rng, int
   for (auto& waypoint : w) {
     waypoint.time = t;
     t += duration(rng);
-    for (int c = 0; c < D; ++c) waypoint.position[c] = box(rng);
+    for (int c = 0; c < D; ++c)
+      waypoint.position[c] = box(rng);
     using V = Eigen::Matrix<double, D, 1>;
     auto random_vector = [&] {
       V v;
-      for (int c = 0; c < D; ++c) v[c] = unit(rng);
+      for (int c = 0; c < D; ++c)
+        v[c] = unit(rng);
       return v;
     };
     if (order > 1 && coin(rng) < given_probability) waypoint.velocity = random_vector();

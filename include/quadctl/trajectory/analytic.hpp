@@ -34,7 +34,8 @@ Eigen::Matrix<Scalar, 5, 1> smooth_step9(Scalar sigma) noexcept {
     Scalar value = Scalar(0);
     for (int m = 9; m >= k; --m) {  // Horner on the k-th derivative's coefficients
       double factor = kCoefficients[m];
-      for (int i = 0; i < k; ++i) factor *= double(m - i);
+      for (int i = 0; i < k; ++i)
+        factor *= double(m - i);
       value = value * x + Scalar(factor);
     }
     out[k] = value;
@@ -69,7 +70,9 @@ struct HoverReference {
     return check_finite("yaw", double(yaw));
   }
 #if QUADCTL_HAS_EXCEPTIONS
-  void validate() const { throw_if_invalid(check()); }
+  void validate() const {
+    throw_if_invalid(check());
+  }
 #endif
 
   FlatOutput<Scalar> sample(Scalar /*t*/) const noexcept {
@@ -87,16 +90,16 @@ struct HoverReference {
 /// paper gives no climb duration; 5 s is our choice). Yaw is constant.
 template <typename Scalar>
 struct CircleReference {
-  Scalar center_x = Scalar(0);         ///< cx [m]
-  Scalar center_y = Scalar(0);         ///< cy [m]
-  Scalar radius = Scalar(1);           ///< r [m], >= 0
-  Scalar angular_rate = Scalar(0.2);   ///< w [rad/s]; negative turns clockwise
-  Scalar phase = Scalar(0);            ///< p [rad]
-  Scalar start_altitude = Scalar(0);   ///< z0 [m], before the climb
-  Scalar altitude = Scalar(0.7);       ///< z1 [m], after the climb
-  Scalar climb_start = Scalar(0);      ///< t_c [s]
-  Scalar climb_duration = Scalar(5);   ///< T_c [s], > 0
-  Scalar yaw = Scalar(0);              ///< [rad]
+  Scalar center_x = Scalar(0);        ///< cx [m]
+  Scalar center_y = Scalar(0);        ///< cy [m]
+  Scalar radius = Scalar(1);          ///< r [m], >= 0
+  Scalar angular_rate = Scalar(0.2);  ///< w [rad/s]; negative turns clockwise
+  Scalar phase = Scalar(0);           ///< p [rad]
+  Scalar start_altitude = Scalar(0);  ///< z0 [m], before the climb
+  Scalar altitude = Scalar(0.7);      ///< z1 [m], after the climb
+  Scalar climb_start = Scalar(0);     ///< t_c [s]
+  Scalar climb_duration = Scalar(5);  ///< T_c [s], > 0
+  Scalar yaw = Scalar(0);             ///< [rad]
 
   ValidationError check() const noexcept {
     if (auto e = check_finite("center_x", double(center_x))) return e;
@@ -111,7 +114,9 @@ struct CircleReference {
     return check_finite("yaw", double(yaw));
   }
 #if QUADCTL_HAS_EXCEPTIONS
-  void validate() const { throw_if_invalid(check()); }
+  void validate() const {
+    throw_if_invalid(check());
+  }
 #endif
 
   FlatOutput<Scalar> sample(Scalar t) const noexcept {
@@ -175,7 +180,9 @@ struct LineReference {
     return check_finite("yaw", double(yaw));
   }
 #if QUADCTL_HAS_EXCEPTIONS
-  void validate() const { throw_if_invalid(check()); }
+  void validate() const {
+    throw_if_invalid(check());
+  }
 #endif
 
   FlatOutput<Scalar> sample(Scalar t) const noexcept {

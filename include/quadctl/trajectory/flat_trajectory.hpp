@@ -20,10 +20,10 @@ namespace quadctl {
 /// One yaw waypoint. The angle is unwrapped against the previous waypoint (see FlatTrajectory).
 template <typename Scalar>
 struct YawWaypoint {
-  Scalar time = Scalar(0);                ///< [s], strictly increasing
-  Scalar yaw = Scalar(0);                 ///< psi_d [rad]
-  std::optional<Scalar> rate{};           ///< psi_d' [rad/s], fixed when given
-  std::optional<Scalar> acceleration{};   ///< psi_d'' [rad/s^2], fixed when given (order >= 3)
+  Scalar time = Scalar(0);               ///< [s], strictly increasing
+  Scalar yaw = Scalar(0);                ///< psi_d [rad]
+  std::optional<Scalar> rate{};          ///< psi_d' [rad/s], fixed when given
+  std::optional<Scalar> acceleration{};  ///< psi_d'' [rad/s^2], fixed when given (order >= 3)
 };
 
 /// How a FlatTrajectory is solved.
@@ -84,12 +84,10 @@ class FlatTrajectory {
   /// requires the yaw times to cover the position time span, unwraps yaw, solves both problems.
   static ValidationError build(const std::vector<WaypointConstraint<Scalar, 3>>& position,
                                const std::vector<YawWaypoint<Scalar>>& yaw,
-                               const FlatTrajectoryOptions<Scalar>& options,
-                               FlatTrajectory& out) {
+                               const FlatTrajectoryOptions<Scalar>& options, FlatTrajectory& out) {
     if (auto e = options.check()) return e.within("options");
     Position position_polynomial;
-    if (auto e = solve_minimum_derivative(position, options.position_order,
-                                          position_polynomial)) {
+    if (auto e = solve_minimum_derivative(position, options.position_order, position_polynomial)) {
       return e;
     }
     std::vector<WaypointConstraint<Scalar, 1>> yaw_constraints(yaw.size());
@@ -163,11 +161,19 @@ class FlatTrajectory {
     return out;
   }
 
-  const Position& position() const noexcept { return position_; }
-  const Yaw& yaw() const noexcept { return yaw_; }
+  const Position& position() const noexcept {
+    return position_;
+  }
+  const Yaw& yaw() const noexcept {
+    return yaw_;
+  }
   /// Time span of the position trajectory.
-  Scalar start_time() const noexcept { return position_.start_time(); }
-  Scalar end_time() const noexcept { return position_.end_time(); }
+  Scalar start_time() const noexcept {
+    return position_.start_time();
+  }
+  Scalar end_time() const noexcept {
+    return position_.end_time();
+  }
 
  private:
   static ValidationError rename_yaw_error(const ValidationError& e) noexcept {

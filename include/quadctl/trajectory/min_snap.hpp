@@ -24,11 +24,11 @@ namespace quadctl {
 template <typename Scalar, int D>
 struct WaypointConstraint {
   using Vector = Eigen::Matrix<Scalar, D, 1>;
-  Scalar time = Scalar(0);                    ///< [s], strictly increasing along the list
-  Vector position = Vector::Zero();           ///< [m] (or [rad] for yaw)
-  std::optional<Vector> velocity{};           ///< first derivative, fixed when given
-  std::optional<Vector> acceleration{};       ///< second derivative, fixed when given
-  std::optional<Vector> jerk{};               ///< third derivative, fixed when given
+  Scalar time = Scalar(0);               ///< [s], strictly increasing along the list
+  Vector position = Vector::Zero();      ///< [m] (or [rad] for yaw)
+  std::optional<Vector> velocity{};      ///< first derivative, fixed when given
+  std::optional<Vector> acceleration{};  ///< second derivative, fixed when given
+  std::optional<Vector> jerk{};          ///< third derivative, fixed when given
 
   /// The fixed j-th derivative (j = 1..3), or nullptr when it is not given.
   const Vector* derivative(int j) const noexcept {
@@ -129,7 +129,8 @@ namespace detail {
 template <typename Scalar>
 Scalar inverse_half_power(Scalar x, int n) noexcept {
   Scalar p = std::sqrt(x);
-  for (int i = 0; i < n; ++i) p *= x;
+  for (int i = 0; i < n; ++i)
+    p *= x;
   return Scalar(1) / p;
 }
 
@@ -200,7 +201,8 @@ ValidationError solve_minimum_derivative(
           free_mask[row] = Scalar(1);
         } else {  // scaled unknown u = p^(j) h^(j+1/2-R) (eq (T6))
           Scalar s = inverse_half_power(scale[k], R - 1);
-          for (int p = 0; p < j; ++p) s *= scale[k];
+          for (int p = 0; p < j; ++p)
+            s *= scale[k];
           fixed.row(row) = s * value->transpose();
         }
       }
@@ -221,7 +223,8 @@ ValidationError solve_minimum_derivative(
       const Vector* value = fixed_value(k, j);
       if (value == nullptr) continue;
       Scalar s = inverse_half_power(scale[k], R - 1);
-      for (int p = 0; p < j; ++p) s *= scale[k];
+      for (int p = 0; p < j; ++p)
+        s *= scale[k];
       diagonal[k](j - 1, j - 1) = Scalar(1);
       rhs[k].row(j - 1) = s * value->transpose();
     }
@@ -244,7 +247,8 @@ ValidationError solve_minimum_derivative(
       rhs[k + 1].noalias() -= coupling.transpose() * rhs[k];
     }
   }
-  for (std::size_t k = last; k-- > 0;) rhs[k].noalias() -= upper[k] * rhs[k + 1];
+  for (std::size_t k = last; k-- > 0;)
+    rhs[k].noalias() -= upper[k] * rhs[k + 1];
 
   // Unscale and build the Hermite segments (eq (T4)).
   std::vector<Scalar> times(waypoint_count);
@@ -318,7 +322,9 @@ struct TimeAllocation {
     return {};
   }
 #if QUADCTL_HAS_EXCEPTIONS
-  void validate() const { throw_if_invalid(check()); }
+  void validate() const {
+    throw_if_invalid(check());
+  }
 #endif
 
   /// Rest-to-rest trapezoidal (or, when too short to reach the speed, triangular) profile time

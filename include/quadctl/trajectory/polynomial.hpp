@@ -31,7 +31,8 @@ namespace detail {
 constexpr long long falling_factorial(int m, int k) noexcept {
   if (k > m) return 0;
   long long result = 1;
-  for (int i = 0; i < k; ++i) result *= (m - i);
+  for (int i = 0; i < k; ++i)
+    result *= (m - i);
   return result;
 }
 
@@ -242,8 +243,7 @@ class PiecewisePolynomial {
             .within("times", int(i));
       }
       if (i > 0 && !std::isfinite(Scalar(1) / (times[i] - times[i - 1]))) {
-        return ValidationError::make("time", double(times[i]),
-                                     "a duration whose inverse is finite")
+        return ValidationError::make("time", double(times[i]), "a duration whose inverse is finite")
             .within("times", int(i));
       }
     }
@@ -263,19 +263,31 @@ class PiecewisePolynomial {
     return {};
   }
 
-  bool empty() const noexcept { return coefficients_.empty(); }
+  bool empty() const noexcept {
+    return coefficients_.empty();
+  }
   /// Number of segments N.
-  std::size_t segment_count() const noexcept { return coefficients_.size(); }
+  std::size_t segment_count() const noexcept {
+    return coefficients_.size();
+  }
   /// Breakpoints t_0..t_N.
-  const std::vector<Scalar>& times() const noexcept { return times_; }
+  const std::vector<Scalar>& times() const noexcept {
+    return times_;
+  }
   /// Coefficient block of segment i about its start: monomials in tau.
-  const Coefficients& coefficients(std::size_t i) const noexcept { return coefficients_[i]; }
+  const Coefficients& coefficients(std::size_t i) const noexcept {
+    return coefficients_[i];
+  }
   /// Coefficient block of segment i about its end: monomials in sigma = tau - 1.
   const Coefficients& end_coefficients(std::size_t i) const noexcept {
     return end_coefficients_[i];
   }
-  Scalar start_time() const noexcept { return empty() ? Scalar(0) : times_.front(); }
-  Scalar end_time() const noexcept { return empty() ? Scalar(0) : times_.back(); }
+  Scalar start_time() const noexcept {
+    return empty() ? Scalar(0) : times_.front();
+  }
+  Scalar end_time() const noexcept {
+    return empty() ? Scalar(0) : times_.back();
+  }
 
   /// Index of the segment containing t (t clamped to [t_0, t_N]); the last segment owns t_N.
   std::size_t segment_index(Scalar t) const noexcept {
@@ -311,8 +323,10 @@ class PiecewisePolynomial {
       return held(last, true);
     }
     std::size_t i = hint < last ? hint : last;
-    while (t < times_[i]) --i;                      // t >= t_0 bounds this walk
-    while (i < last && !(t < times_[i + 1])) ++i;
+    while (t < times_[i])
+      --i;  // t >= t_0 bounds this walk
+    while (i < last && !(t < times_[i + 1]))
+      ++i;
     hint = i;
     return sample_segment(i, t);
   }
@@ -342,7 +356,8 @@ class PiecewisePolynomial {
       result = result * x + c.col(m) * Scalar(detail::falling_factorial(m, k));
     }
     Scalar scale = Scalar(1);
-    for (int j = 0; j < k; ++j) scale *= inverse_durations_[i];  // d/dt = (1/T) d/dtau
+    for (int j = 0; j < k; ++j)
+      scale *= inverse_durations_[i];  // d/dt = (1/T) d/dtau
     return result * scale;
   }
 
@@ -378,7 +393,8 @@ class PiecewisePolynomial {
     // time derivative (chain rule d/dt = (1/T) d/dtau).
     Scalar power[kPolynomialCoefficients];
     power[0] = Scalar(1);
-    for (int m = 1; m < kPolynomialCoefficients; ++m) power[m] = power[m - 1] * x;
+    for (int m = 1; m < kPolynomialCoefficients; ++m)
+      power[m] = power[m - 1] * x;
     Eigen::Matrix<Scalar, kPolynomialCoefficients, kSampledDerivatives> weights;
     Scalar scale = Scalar(1);
     for (int k = 0; k < kSampledDerivatives; ++k) {
@@ -403,16 +419,15 @@ class PiecewisePolynomial {
 /// 0..order-1 are continuous by construction. `derivatives[k]` column j is p^(j)(t_k); columns
 /// >= order are ignored. Non-throwing: returns what is wrong (and leaves `out` unchanged).
 template <typename Scalar, int D>
-ValidationError piecewise_hermite(const std::vector<Scalar>& times,
-                                  const std::vector<Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>>&
-                                      derivatives,
-                                  int order, PiecewisePolynomial<Scalar, D>& out);
+ValidationError piecewise_hermite(
+    const std::vector<Scalar>& times,
+    const std::vector<Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>>& derivatives, int order,
+    PiecewisePolynomial<Scalar, D>& out);
 
 namespace detail {
 
 template <typename Scalar, int D, int R>
-void hermite_segment(Scalar duration,
-                     const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& left,
+void hermite_segment(Scalar duration, const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& left,
                      const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& right,
                      typename PiecewisePolynomial<Scalar, D>::Coefficients& block,
                      typename PiecewisePolynomial<Scalar, D>::Coefficients& end_block) {
