@@ -39,12 +39,16 @@ struct ValidationError {
   /// Prefix the field with a container path: "waypoints[3]" + "time" -> "waypoints[3].time".
   ValidationError& within(const char* container, int index = -1) noexcept {
     char joined[kFieldCapacity];
+    // Truncation of over-long paths is intended; using the return values tells GCC so
+    // (-Wformat-truncation warns only where they are ignored).
+    int written = 0;
     if (index >= 0) {
-      std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field);
+      written = std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field);
     } else {
-      std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
+      written = std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
     }
-    std::snprintf(field, sizeof(field), "%s", joined);
+    if (written >= 0) written = std::snprintf(field, sizeof(field), "%s", joined);
+    (void)written;
     return *this;
   }
 };
