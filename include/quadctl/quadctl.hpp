@@ -1,8 +1,10 @@
 // Umbrella header for the header-only part of quadctl.
 #pragma once
 
+#include "quadctl/control.hpp"
 #include "quadctl/core/error.hpp"
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
 #include "quadctl/model.hpp"
 #include "quadctl/trajectory/flat_output.hpp"
+#include "quadctl/trajectory/flat_reference.hpp"

@@ -1,0 +1,288 @@
+// Theorem 1's adaptive backstepping controller with torque input, eqs (15)-(16), (40)-(47), with
+// the corrected signs (paper-notes errata), two thrust laws, two attitude-reference modes,
+// projection-bounded adaptive laws with sigma-modification and dead-zone, and named presets.
+// Derivations and the robust preset's analysis: docs/theory.md.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadctl/control/backstepping_laws.hpp"
+#include "quadctl/control/types.hpp"
+#include "quadctl/core/error.hpp"
+#include "quadctl/model/params.hpp"
+#include "quadctl/model/state.hpp"
+#include "quadctl/trajectory/flat_output.hpp"
+
+namespace quadctl {
+
+/// Configuration of AdaptiveBacksteppingController. The defaults are the robust preset
+/// (robust()); paper_simulation() and paper_experiment() reproduce the paper's gains.
+template <typename Scalar>
+struct AdaptiveBacksteppingConfig {
+  /// Section 4 gains except k1_z = 6.0, k2_z = 5.0 (robust preset, docs/theory.md "Hover
+  /// analysis": moves the vertical stiffness from the mass-adaptation loop into the PD part).
+  BacksteppingGains<Scalar> gains = robust_gains();
+  /// Robust preset: mass adaptation gamma_m = 0.3 with a little leakage; inertia and coupling
+  /// adaptation off (sensor noise walks them to their bounds, docs/theory.md).
+  AdaptationGains<Scalar> adaptation = robust_adaptation();
+  ThrustLaw thrust_law = ThrustLaw::kVector;
+  AttitudeReference attitude_reference = AttitudeReference::kCommandFiltered;
+  CommandFilterSettings<Scalar> filter{};  ///< 40 rad/s, damping 0.9
+  /// Nominal vehicle: initial estimates, leakage targets and the reference for the bounds.
+  /// gravity is the g the controller assumes.
+  RigidBodyParams<Scalar> nominal{};
+  /// Mass estimate bounds as factors of nominal.mass (paper-notes: [0.5, 2] kg at 1 kg).
+  Scalar mass_lower_factor = Scalar(0.5);
+  Scalar mass_upper_factor = Scalar(2.0);
+  /// Inertia estimate bounds as factors of nominal.inertia.
+  Scalar inertia_lower_factor = Scalar(0.5);
+  Scalar inertia_upper_factor = Scalar(2.0);
+  /// |rho| <= 1 holds for every rigid body (triangle inequality of principal moments).
+  Scalar coupling_bound = Scalar(1.0);
+  ProjectionKind projection = ProjectionKind::kHard;
+  Scalar boundary_layer = Scalar(0.05);  ///< smooth projection layer, fraction of the range
+  /// Collective thrust limits [N]. Default: four rotors at 2.5 x the 1 kg hover thrust each.
+  Scalar min_thrust = Scalar(0);
+  Scalar max_thrust = Scalar(24.5);
+  Scalar max_tilt = Scalar(1.0);     ///< [rad] tilt flag threshold (~57 deg)
+  Scalar eq40_guard = Scalar(1e-3);  ///< [m/s] |e2'Rf| guard of kPaperEq40
+
+  static BacksteppingGains<Scalar> robust_gains() noexcept {
+    BacksteppingGains<Scalar> g;
+    g.k1[2] = Scalar(6.0);
+    g.k2[2] = Scalar(5.0);
+    return g;
+  }
+  static AdaptationGains<Scalar> robust_adaptation() noexcept {
+    AdaptationGains<Scalar> a;
+    a.set_rates(Scalar(0.3), Scalar(0), Scalar(0));
+    a[Coefficient::kThrust].leakage = Scalar(0.02);
+    return a;
+  }
+
+  /// The robust default preset (same as a default-constructed config).
+  static AdaptiveBacksteppingConfig robust() noexcept { return AdaptiveBacksteppingConfig{}; }
+
+  /// Section 4 of the paper: k1 = diag(6.10, 6.37, 5.00), k2 = diag(0.90, 0.63, 2.00), k3 = 25,
+  /// k4 = 10, k5 = 25, k6 = 10, k7 = 6, k8 = 2, gamma_m = 1.5, all other gammas 1. No leakage, no
+  /// dead-zone; projection stays on (paper-notes: gamma_I = 1 diverges after large transients
+  /// without it).
+  static AdaptiveBacksteppingConfig paper_simulation() noexcept {
+    AdaptiveBacksteppingConfig c;
+    c.gains = BacksteppingGains<Scalar>{};
+    c.adaptation = AdaptationGains<Scalar>{};
+    c.adaptation.set_rates(Scalar(1.5), Scalar(1), Scalar(1));
+    return c;
+  }
+
+  /// Section 5 of the paper: k1 = diag(0.9, 1.6, 2.0), k2 = diag(6.1, 5.4, 5.0), mass adaptation
+  /// only at rate 1.5 (the flight controller closed the attitude loop; here the Section 4 attitude
+  /// gains are kept). The paper's printed mass bounds [0.8, 1.1] kg exclude its own 1.195 kg
+  /// vehicle, so the relative bounds are kept.
+  static AdaptiveBacksteppingConfig paper_experiment() noexcept {
+    AdaptiveBacksteppingConfig c;
+    c.gains = BacksteppingGains<Scalar>{};
+    c.gains.k1 = Vector3<Scalar>(Scalar(0.9), Scalar(1.6), Scalar(2.0));
+    c.gains.k2 = Vector3<Scalar>(Scalar(6.1), Scalar(5.4), Scalar(5.0));
+    c.adaptation = AdaptationGains<Scalar>{};
+    c.adaptation.set_rates(Scalar(1.5), Scalar(0), Scalar(0));
+    return c;
+  }
+
+  /// Resolved settings of the shared laws (absolute bounds, leakage targets).
+  BacksteppingLawSettings<Scalar> law_settings() const noexcept {
+    BacksteppingLawSettings<Scalar> s;
+    s.gains = gains;
+    s.thrust_law = thrust_law;
+    s.attitude_reference = attitude_reference;
+    s.filter = filter;
+    s.adaptation = adaptation;
+    s.nominal = CoefficientEstimates<Scalar>::from_params(nominal).to_vector();
+    s.bounds.lower << mass_lower_factor * nominal.mass, inertia_lower_factor * nominal.inertia,
+        Vector3<Scalar>::Constant(-coupling_bound);
+    s.bounds.upper << mass_upper_factor * nominal.mass, inertia_upper_factor * nominal.inertia,
+        Vector3<Scalar>::Constant(coupling_bound);
+    s.projection = projection;
+    s.boundary_layer = boundary_layer;
+    s.gravity = nominal.gravity;
+    s.eq40_guard = eq40_guard;
+    s.max_tilt = max_tilt;
+    return s;
+  }
+
+  /// Non-throwing validation: empty when the configuration is usable.
+  ValidationError check() const noexcept {
+    if (auto e = nominal.check()) return e.within("nominal");
+    if (auto e = check_positive("mass_lower_factor", double(mass_lower_factor))) return e;
+    if (!(mass_lower_factor <= Scalar(1) && mass_upper_factor >= Scalar(1)) ||
+        !std::isfinite(mass_upper_factor)) {
+      return ValidationError::make("mass_upper_factor", double(mass_upper_factor),
+                                   "lower <= 1 <= upper (the nominal inside the bounds)");
+    }
+    if (auto e = check_positive("inertia_lower_factor", double(inertia_lower_factor))) return e;
+    if (!(inertia_lower_factor <= Scalar(1) && inertia_upper_factor >= Scalar(1)) ||
+        !std::isfinite(inertia_upper_factor)) {
+      return ValidationError::make("inertia_upper_factor", double(inertia_upper_factor),
+                                   "lower <= 1 <= upper (the nominal inside the bounds)");
+    }
+    if (auto e = check_positive("coupling_bound", double(coupling_bound))) return e;
+    if (auto e = check_non_negative("min_thrust", double(min_thrust))) return e;
+    if (!(max_thrust > min_thrust) || !std::isfinite(max_thrust)) {
+      return ValidationError::make("max_thrust", double(max_thrust), "a finite value > min_thrust");
+    }
+    if (!(max_thrust >= nominal.mass * nominal.gravity)) {
+      return ValidationError::make("max_thrust", double(max_thrust),
+                                   "at least the nominal weight nominal.mass * nominal.gravity");
+    }
+    return law_settings().check();
+  }
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const { throw_if_invalid(check()); }
+#endif
+};
+
+/// Adaptive backstepping controller, torque input (Theorem 1). Pure core: compute() and
+/// adaptation_rate(); thin stateful wrapper: step(). Real-time methods are noexcept and allocation
+/// free.
+template <typename Scalar>
+class AdaptiveBacksteppingController {
+ public:
+  using Config = AdaptiveBacksteppingConfig<Scalar>;
+  using InternalState = ControllerState<Scalar>;
+  static constexpr int kStateSize = InternalState::kStateSize;
+  using StateVector = typename InternalState::Vector;
+  using Result = StepResult<Scalar>;
+
+  /// Builds the controller; throws InvalidArgument on an invalid config (with exceptions
+  /// disabled, check `config.check()` first).
+  explicit AdaptiveBacksteppingController(const Config& config = Config{}) : config_(config) {
+#if QUADCTL_HAS_EXCEPTIONS
+    config.validate();
+#endif
+    laws_.configure(config.law_settings());
+    reset();
+  }
+
+  const Config& config() const noexcept { return config_; }
+  const BacksteppingLaws<Scalar>& laws() const noexcept { return laws_; }
+
+  /// Estimates at their nominal values, command filter at rest level.
+  void reset() noexcept { reset(CoefficientEstimates<Scalar>::from_params(config_.nominal)); }
+  /// Given initial estimates (clamped into the bounds), command filter at rest level.
+  void reset(const CoefficientEstimates<Scalar>& estimates) noexcept {
+    state_.estimates = laws_.clamped(estimates);
+    state_.filter.setZero();
+  }
+  /// Given initial estimates, command filter at rest on the current roll/pitch command.
+  void reset(const CoefficientEstimates<Scalar>& estimates, const State<Scalar>& measured,
+             const FlatOutput<Scalar>& reference) noexcept {
+    state_ = initial_state(estimates, measured, reference);
+  }
+  /// Internal state with the filter at rest on the current command (also for continuous mode).
+  InternalState initial_state(const CoefficientEstimates<Scalar>& estimates,
+                              const State<Scalar>& measured,
+                              const FlatOutput<Scalar>& reference) const noexcept {
+    InternalState s;
+    s.estimates = laws_.clamped(estimates);
+    s.filter.setZero();
+    s.filter = laws_.filter_at_rest(laws_.evaluate(measured, reference, s));
+    return s;
+  }
+
+  const InternalState& state() const noexcept { return state_; }
+  /// Replace the internal state (e.g. from the simulator's continuous mode); estimates clamped.
+  void set_state(const InternalState& state) noexcept {
+    state_ = state;
+    state_.estimates = laws_.clamped(state.estimates);
+  }
+  const CoefficientEstimates<Scalar>& estimates() const noexcept { return state_.estimates; }
+  Scalar mass_estimate() const noexcept { return state_.estimates.thrust; }
+  const Vector3<Scalar>& inertia_estimate() const noexcept { return state_.estimates.torque; }
+  const Vector3<Scalar>& rho_estimate() const noexcept { return state_.estimates.coupling; }
+
+  /// Pure core: the command for (measured, reference) at the given internal state.
+  Result compute(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+                 const InternalState& internal) const noexcept {
+    return map(laws_.evaluate(measured, reference, internal), internal);
+  }
+
+  /// Projected time derivative of the internal state (estimates and command-filter states) for
+  /// continuous-time simulation. Zero where the inputs are rejected.
+  StateVector adaptation_rate(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+                              const InternalState& internal) const noexcept {
+    return laws_.state_rate(laws_.evaluate(measured, reference, internal), internal);
+  }
+
+  /// Flight-loop step: command from the current state, then the state advanced over dt.
+  /// dt <= 0 or non-finite: kInvalidInput, hover command, state unchanged.
+  Result step(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+              Scalar dt) noexcept {
+    if (!(dt > Scalar(0)) || !(dt <= InputGuard<Scalar>::kMaxMagnitude)) {
+      Result r = hover(state_);
+      r.report.raise(StatusFlag::kInvalidTimeStep, StepStatus::kInvalidInput);
+      r.report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
+      return r;
+    }
+    const LawEvaluation<Scalar> eval = laws_.evaluate(measured, reference, state_);
+    Result r = map(eval, state_);
+    state_ = laws_.advance(eval, state_, dt);
+    return r;
+  }
+
+ private:
+  // Safe command: hover thrust from the current mass estimate (nominal if that is unusable),
+  // zero torque.
+  Result hover(const InternalState& internal) const noexcept {
+    Result r;
+    Scalar mass = internal.estimates.thrust;
+    if (!(std::abs(mass) <= InputGuard<Scalar>::kMaxMagnitude)) mass = config_.nominal.mass;
+    mass = laws_.clamped(CoefficientEstimates<Scalar>{mass, config_.nominal.inertia,
+                                                     Vector3<Scalar>::Zero()})
+               .thrust;
+    r.command.thrust =
+        clamp_finite(mass * config_.nominal.gravity, config_.min_thrust, config_.max_thrust);
+    r.command.torque.setZero();
+    r.report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
+    return r;
+  }
+
+  // Eq (16): F = mhat Fbar, tau = Ihat .* taubar; thrust kept within [min, max].
+  Result map(const LawEvaluation<Scalar>& eval, const InternalState& internal) const noexcept {
+    if (!eval.valid) {
+      Result r = hover(internal);
+      r.report.merge(eval.report);
+      return r;
+    }
+    Result r;
+    r.report = eval.report;
+    r.diagnostics = eval.diagnostics;
+    const CoefficientEstimates<Scalar> est = laws_.clamped(internal.estimates);
+    const Scalar thrust = est.thrust * eval.diagnostics.nominal.thrust;
+    r.command.thrust = clamp_finite(thrust, config_.min_thrust, config_.max_thrust);
+    if (r.command.thrust != thrust) r.report.raise(StatusFlag::kThrustClamped);
+    r.command.torque = est.torque.cwiseProduct(eval.diagnostics.nominal.torque);
+    const auto& ch = config_.adaptation.channel;
+    const Vector7<Scalar> v = est.to_vector();
+    const auto& proj = laws_.projection();
+    for (int i = 0; i < kCoefficientCount; ++i) {
+      if (ch[std::size_t(i)].rate > Scalar(0) &&
+          (v[i] <= proj.lower[i] || v[i] >= proj.upper[i])) {
+        r.report.raise(StatusFlag::kEstimateAtBound);
+        break;
+      }
+    }
+    return r;
+  }
+
+  Config config_;
+  BacksteppingLaws<Scalar> laws_{};
+  InternalState state_{};
+};
+
+using AdaptiveBacksteppingControllerd = AdaptiveBacksteppingController<double>;
+using AdaptiveBacksteppingControllerf = AdaptiveBacksteppingController<float>;
+using AdaptiveBacksteppingConfigd = AdaptiveBacksteppingConfig<double>;
+using AdaptiveBacksteppingConfigf = AdaptiveBacksteppingConfig<float>;
+
+}  // namespace quadctl

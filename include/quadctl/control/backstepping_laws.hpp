@@ -1,0 +1,320 @@
+// The laws of Theorem 1 with the corrected signs (docs/theory.md), written once and shared by the
+// torque-input controller (adaptive_backstepping.hpp) and the motor-speed-input controller
+// (Section 3.3). They see only the estimated input coefficients c of eq (16) (control/types.hpp);
+// what the coefficients mean (m, I or m/kF, I/(d kF), I/kM) and how c * nominal input becomes a
+// command is the caller's business.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadctl/control/command_filter.hpp"
+#include "quadctl/control/projection.hpp"
+#include "quadctl/control/types.hpp"
+#include "quadctl/model/euler_zxy.hpp"
+#include "quadctl/trajectory/flat_output.hpp"
+#include "quadctl/trajectory/flat_reference.hpp"
+
+namespace quadctl {
+
+/// Everything the shared laws need, with the estimates' bounds already resolved to absolute
+/// values (the controllers build this from their own, physically named configuration).
+template <typename Scalar>
+struct BacksteppingLawSettings {
+  BacksteppingGains<Scalar> gains;
+  ThrustLaw thrust_law = ThrustLaw::kVector;
+  AttitudeReference attitude_reference = AttitudeReference::kCommandFiltered;
+  CommandFilterSettings<Scalar> filter;
+  AdaptationGains<Scalar> adaptation;
+  CoefficientBounds<Scalar> bounds;
+  /// Leakage targets of the sigma-modification (the nominal coefficients).
+  Vector7<Scalar> nominal = Vector7<Scalar>::Zero();
+  ProjectionKind projection = ProjectionKind::kHard;
+  /// Smooth projection's boundary layer as a fraction of (upper - lower).
+  Scalar boundary_layer = Scalar(0.05);
+  Scalar gravity = Scalar(9.8);  ///< g [m/s^2], Section 4
+  /// Eq (40) guard [m/s]: where |e2' Rf| is below this, Fbar = f_d' Rf is used for the step.
+  /// 1 mm/s: far below the velocity errors of a transient, far above round-off.
+  Scalar eq40_guard = Scalar(1e-3);
+  /// Tilt [rad] of the measured attitude or of the desired force beyond which kTiltLimit is set.
+  Scalar max_tilt = Scalar(1.0);
+
+  ValidationError check() const noexcept {
+    if (auto e = gains.check()) return e.within("gains");
+    if (auto e = filter.check()) return e.within("filter");
+    if (auto e = adaptation.check()) return e.within("adaptation");
+    if (auto e = bounds.check()) return e.within("bounds");
+    for (int i = 0; i < kCoefficientCount; ++i) {
+      if (!(nominal[i] >= bounds.lower[i] && nominal[i] <= bounds.upper[i])) {
+        return ValidationError::make("nominal", double(nominal[i]), "a value inside the bounds");
+      }
+    }
+    if (!(boundary_layer >= Scalar(0) && boundary_layer < Scalar(0.5))) {
+      return ValidationError::make("boundary_layer", double(boundary_layer), "a value in [0, 0.5)");
+    }
+    if (auto e = check_positive("gravity", double(gravity))) return e;
+    if (auto e = check_positive("eq40_guard", double(eq40_guard))) return e;
+    if (!(max_tilt > Scalar(0) && max_tilt < Scalar(1.5707963))) {
+      return ValidationError::make("max_tilt", double(max_tilt), "a value in (0, pi/2)");
+    }
+    return {};
+  }
+};
+
+/// One evaluation of the laws at (measured, reference, internal state).
+template <typename Scalar>
+struct LawEvaluation {
+  BacksteppingDiagnostics<Scalar> diagnostics;
+  Vector3<Scalar> thrust_axis = unit_z<Scalar>();   ///< Rf = R a3 (measured)
+  Vector3<Scalar> coupling_regressor = Vector3<Scalar>::Zero();  ///< (thetadot psidot, ...)
+  StepReport report;
+  bool valid = false;  ///< false: inputs rejected, nothing else is meaningful
+};
+
+/// Inputs whose magnitude exceeds this are treated as corrupt (kNonFiniteInput).
+template <typename Scalar>
+struct InputGuard {
+  static constexpr Scalar kMaxMagnitude = Scalar(1e6);
+};
+
+namespace detail {
+template <typename Derived>
+inline bool sane(const Eigen::MatrixBase<Derived>& v) noexcept {
+  using Scalar = typename Derived::Scalar;
+  // NaN fails every comparison, Inf and huge values fail the bound.
+  return (v.array().abs() <= InputGuard<Scalar>::kMaxMagnitude).all();
+}
+template <typename Scalar>
+inline bool sane(Scalar v) noexcept {
+  return std::abs(v) <= InputGuard<Scalar>::kMaxMagnitude;
+}
+/// Continuous dead-zone: 0 inside |error| < width, rising to 1 away from it (no chattering).
+template <typename Scalar>
+inline Scalar dead_zone_scale(Scalar error_norm, Scalar width) noexcept {
+  if (!(width > Scalar(0))) return Scalar(1);
+  if (!(error_norm > width)) return Scalar(0);
+  return Scalar(1) - width / error_norm;
+}
+}  // namespace detail
+
+/// The shared backstepping core: errors, desired force, nominal inputs (40)/(41)-(43), attitude
+/// references (61)-(62), and the projected adaptive laws (44)-(47) with the robust modifications.
+template <typename Scalar>
+class BacksteppingLaws {
+ public:
+  using State = ControllerState<Scalar>;
+  using StateVector = typename State::Vector;
+
+  BacksteppingLaws() noexcept { configure(settings_); }
+  explicit BacksteppingLaws(const BacksteppingLawSettings<Scalar>& settings) noexcept {
+    configure(settings);
+  }
+
+  /// Setup: store settings (validate them first with settings.check()).
+  void configure(const BacksteppingLawSettings<Scalar>& settings) noexcept {
+    settings_ = settings;
+    filter_.set(settings.filter);
+    projection_.lower = settings.bounds.lower;
+    projection_.upper = settings.bounds.upper;
+    projection_.layer_fraction =
+        settings.projection == ProjectionKind::kSmooth ? settings.boundary_layer : Scalar(0);
+    cos_max_tilt_ = std::cos(settings.max_tilt);
+  }
+
+  const BacksteppingLawSettings<Scalar>& settings() const noexcept { return settings_; }
+  const BoxProjection<Scalar, kCoefficientCount>& projection() const noexcept {
+    return projection_;
+  }
+
+  /// True when every input is finite and not absurdly large.
+  static bool inputs_valid(const quadctl::State<Scalar>& measured,
+                           const FlatOutput<Scalar>& reference, const State& internal) noexcept {
+    return detail::sane(measured.position) && detail::sane(measured.velocity) &&
+           detail::sane(measured.euler) && detail::sane(measured.euler_rate) &&
+           detail::sane(reference.position) && detail::sane(reference.velocity) &&
+           detail::sane(reference.acceleration) && detail::sane(reference.jerk) &&
+           detail::sane(reference.snap) && detail::sane(reference.yaw) &&
+           detail::sane(reference.yaw_rate) && detail::sane(reference.yaw_acceleration) &&
+           detail::sane(internal.estimates.to_vector()) && detail::sane(internal.filter);
+  }
+
+  /// The laws at one instant.
+  LawEvaluation<Scalar> evaluate(const quadctl::State<Scalar>& measured,
+                                 const FlatOutput<Scalar>& reference,
+                                 const State& internal) const noexcept {
+    LawEvaluation<Scalar> out;
+    if (!inputs_valid(measured, reference, internal)) {
+      out.report.raise(StatusFlag::kNonFiniteInput, StepStatus::kInvalidInput);
+      out.report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
+      return out;
+    }
+    out.valid = true;
+    const BacksteppingGains<Scalar>& k = settings_.gains;
+    BacksteppingDiagnostics<Scalar>& d = out.diagnostics;
+    TrackingErrors<Scalar>& err = d.errors;
+    const CoefficientEstimates<Scalar> est = clamped(internal.estimates);
+
+    // Steps 1-2: e1 = eta - eta_d, e2 = e1dot + k1 e1 (Sec. 3.2).
+    err.e1 = measured.position - reference.position;
+    err.e1_dot = measured.velocity - reference.velocity;
+    err.e2 = err.e1_dot + k.k1.cwiseProduct(err.e1);
+
+    // Desired specific force f_d = g a3 + etaddot_d - e1 - k1 e1dot - k2 e2: the vector that makes
+    // V2-dot = -e1'k1e1 - e2'k2e2 when Fbar Rf = f_d (corrected (24)-(26)).
+    d.desired_force = reference.acceleration - err.e1 - k.k1.cwiseProduct(err.e1_dot) -
+                      k.k2.cwiseProduct(err.e2);
+    d.desired_force[2] += settings_.gravity;
+
+    out.thrust_axis = thrust_direction(measured.euler);
+    d.cos_tilt = out.thrust_axis[2];
+    d.e2_dot_thrust_axis = err.e2.dot(out.thrust_axis);
+
+    // Nominal thrust: vector law Fbar = f_d' Rf, or eq (40) corrected,
+    // Fbar = (e2' Rf)^-1 e2' (g a3 + etaddot_d - k1 e1dot - e1 - k2 e2) = e2' f_d / e2' Rf.
+    if (settings_.thrust_law == ThrustLaw::kPaperEq40 &&
+        std::abs(d.e2_dot_thrust_axis) >= settings_.eq40_guard) {
+      d.nominal.thrust = err.e2.dot(d.desired_force) / d.e2_dot_thrust_axis;
+    } else {
+      if (settings_.thrust_law == ThrustLaw::kPaperEq40) out.report.raise(StatusFlag::kThrustLawGuard);
+      d.nominal.thrust = d.desired_force.dot(out.thrust_axis);
+    }
+
+    // Tilt checks on the measured attitude and on the desired force.
+    const Scalar force_norm = d.desired_force.norm();
+    if (d.cos_tilt < cos_max_tilt_ || d.desired_force[2] < cos_max_tilt_ * force_norm) {
+      out.report.raise(StatusFlag::kTiltLimit);
+    }
+
+    // Attitude references, eqs (61)-(62): from f_d (kVector) or from the trajectory's
+    // feed-forward force etaddot_d + g a3 (kPaperEq40, Section 3.4).
+    Vector3<Scalar> source = d.desired_force;
+    if (settings_.thrust_law == ThrustLaw::kPaperEq40) {
+      source = reference.acceleration;
+      source[2] += settings_.gravity;
+    }
+    AttitudeTarget<Scalar>& target = d.attitude;
+    target.angle[2] = reference.yaw;
+    target.rate[2] = reference.yaw_rate;
+    target.acceleration[2] = reference.yaw_acceleration;
+    if (settings_.attitude_reference == AttitudeReference::kFeedForward) {
+      // Exact derivatives from jerk and snap (for kVector the feedback part of f_d is held).
+      const RollPitchReference<Scalar> rp =
+          roll_pitch_from_force(source, reference.jerk, reference.snap, reference.yaw,
+                                reference.yaw_rate, reference.yaw_acceleration);
+      out.report.merge(rp.report);
+      d.attitude_command << rp.roll, rp.pitch;
+      target.angle.template head<2>() << rp.roll, rp.pitch;
+      target.rate.template head<2>() << rp.roll_rate, rp.pitch_rate;
+      target.acceleration.template head<2>() << rp.roll_acceleration, rp.pitch_acceleration;
+    } else {
+      const RollPitchReference<Scalar> rp = roll_pitch_from_force(source, reference.yaw);
+      out.report.merge(rp.report);
+      d.attitude_command << rp.roll, rp.pitch;
+      for (int axis = 0; axis < 2; ++axis) {
+        const typename CommandFilter<Scalar>::Vector2 x = internal.filter.template segment<2>(2 * axis);
+        target.angle[axis] = x[0];
+        target.rate[axis] = x[1];
+        target.acceleration[axis] = filter_.acceleration(x, d.attitude_command[axis]);
+      }
+    }
+
+    // Steps 3-8: e3 = phi - phi_d, e4 = e3dot + k3 e3 (and pitch, yaw alike).
+    err.angle = measured.euler - target.angle;
+    err.angle_dot = measured.euler_rate - target.rate;
+    err.rate = err.angle_dot + k.angle.cwiseProduct(err.angle);
+
+    // Eqs (41)-(43): taubar = -e3 - k3 e3dot - k4 e4 + phiddot_d - rhohat_phi thetadot psidot.
+    const Vector3<Scalar>& r = measured.euler_rate;
+    out.coupling_regressor = Vector3<Scalar>(r[1] * r[2], r[0] * r[2], r[0] * r[1]);
+    d.nominal.torque = -err.angle - k.angle.cwiseProduct(err.angle_dot) -
+                       k.rate.cwiseProduct(err.rate) + target.acceleration -
+                       est.coupling.cwiseProduct(out.coupling_regressor);
+    return out;
+  }
+
+  /// Raw (unprojected) adaptive-law rates (44)-(47) with sigma-modification and dead-zone:
+  ///   mhatdot = -gamma_m Fbar e2'Rf, Ihatdot_i = -gamma_i taubar_i e_{2i+2},
+  ///   rhohatdot_i = gamma_i e_{2i+2} w_i, each times the dead-zone scale of its driving error,
+  ///   minus gamma sigma (c_hat - c_nominal).
+  Vector7<Scalar> raw_adaptation(const LawEvaluation<Scalar>& eval,
+                                 const CoefficientEstimates<Scalar>& estimates) const noexcept {
+    Vector7<Scalar> driver;
+    const auto& d = eval.diagnostics;
+    const auto& ch = settings_.adaptation.channel;
+    driver[0] = -d.nominal.thrust * d.e2_dot_thrust_axis *
+                detail::dead_zone_scale(d.errors.e2.norm(), ch[0].dead_zone);
+    for (int i = 0; i < 3; ++i) {
+      const Scalar e = d.errors.rate[i];
+      const Scalar s_torque = detail::dead_zone_scale(std::abs(e), ch[std::size_t(1 + i)].dead_zone);
+      const Scalar s_coupling = detail::dead_zone_scale(std::abs(e), ch[std::size_t(4 + i)].dead_zone);
+      driver[1 + i] = -d.nominal.torque[i] * e * s_torque;
+      driver[4 + i] = e * eval.coupling_regressor[i] * s_coupling;
+    }
+    const Vector7<Scalar> c_hat = estimates.to_vector();
+    Vector7<Scalar> rate;
+    for (int i = 0; i < kCoefficientCount; ++i) {
+      const auto& c = ch[std::size_t(i)];
+      rate[i] = c.rate * (driver[i] - c.leakage * (c_hat[i] - settings_.nominal[i]));
+    }
+    return rate;
+  }
+
+  /// Projected rate of the estimates: Proj(c_hat, raw rate) (control/projection.hpp).
+  Vector7<Scalar> estimate_rate(const LawEvaluation<Scalar>& eval,
+                                const CoefficientEstimates<Scalar>& estimates) const noexcept {
+    if (!eval.valid) return Vector7<Scalar>::Zero();
+    return projection_.rate(estimates.to_vector(), raw_adaptation(eval, estimates));
+  }
+
+  /// Time derivative of the whole internal state (estimates and command-filter states).
+  StateVector state_rate(const LawEvaluation<Scalar>& eval, const State& internal) const noexcept {
+    StateVector rate = StateVector::Zero();
+    if (!eval.valid) return rate;
+    rate.template head<kCoefficientCount>() = estimate_rate(eval, internal.estimates);
+    if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
+      for (int axis = 0; axis < 2; ++axis) {
+        const typename CommandFilter<Scalar>::Vector2 x = internal.filter.template segment<2>(2 * axis);
+        rate.template segment<2>(kCoefficientCount + 2 * axis) =
+            filter_.derivative(x, eval.diagnostics.attitude_command[axis]);
+      }
+    }
+    return rate;
+  }
+
+  /// Advance the internal state over dt > 0: estimates by the projected Euler step with clamping,
+  /// the command filter exactly for its input held over the step.
+  State advance(const LawEvaluation<Scalar>& eval, const State& internal, Scalar dt) noexcept {
+    State next = internal;
+    if (!eval.valid) return next;
+    next.estimates = CoefficientEstimates<Scalar>::from_vector(projection_.step(
+        internal.estimates.to_vector(), raw_adaptation(eval, internal.estimates), dt));
+    if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
+      for (int axis = 0; axis < 2; ++axis) {
+        const typename CommandFilter<Scalar>::Vector2 x = internal.filter.template segment<2>(2 * axis);
+        next.filter.template segment<2>(2 * axis) =
+            filter_.step(x, eval.diagnostics.attitude_command[axis], dt);
+      }
+    }
+    return next;
+  }
+
+  /// Filter state at rest on the current raw roll/pitch command (for reset at the first sample).
+  Vector4<Scalar> filter_at_rest(const LawEvaluation<Scalar>& eval) const noexcept {
+    if (!eval.valid) return Vector4<Scalar>::Zero();
+    const auto& c = eval.diagnostics.attitude_command;
+    return Vector4<Scalar>(c[0], Scalar(0), c[1], Scalar(0));
+  }
+
+  /// Estimates clamped into the bounds (a continuous-time solver may step slightly outside).
+  CoefficientEstimates<Scalar> clamped(const CoefficientEstimates<Scalar>& e) const noexcept {
+    return CoefficientEstimates<Scalar>::from_vector(projection_.clamp(e.to_vector()));
+  }
+
+ private:
+  BacksteppingLawSettings<Scalar> settings_{};
+  CommandFilter<Scalar> filter_{};
+  BoxProjection<Scalar, kCoefficientCount> projection_{};
+  Scalar cos_max_tilt_ = Scalar(0.54);
+};
+
+}  // namespace quadctl
