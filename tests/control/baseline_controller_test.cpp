@@ -33,8 +33,8 @@ TEST(BaselineController, AltitudeErrorIsPdWithFeedForward) {
 }
 
 TEST(BaselineController, DefaultGainsEqualTheoremOneStiffness) {
-  const auto g = BaselineGains<double>::equivalent_to(BacksteppingGains<double>{},
-                                                      RigidBodyParams<double>{});
+  const auto g =
+      BaselineGains<double>::equivalent_to(BacksteppingGains<double>{}, RigidBodyParams<double>{});
   const BaselineGains<double> d;
   EXPECT_NEAR((g.kp - d.kp).norm(), 0.0, 1e-12);
   EXPECT_NEAR((g.kv - d.kv).norm(), 0.0, 1e-12);

@@ -56,7 +56,8 @@ TEST(AdaptationGains, CheckNamesChannel) {
   EXPECT_DOUBLE_EQ(a[Coefficient::kTorqueZ].rate, 1.0);
   EXPECT_TRUE(a.check().ok());
   a[Coefficient::kCouplingY].leakage = -0.5;
-  EXPECT_EQ(a.check().message(), "field `coupling_y.leakage`: expected a finite value >= 0, got -0.5");
+  EXPECT_EQ(a.check().message(),
+            "field `coupling_y.leakage`: expected a finite value >= 0, got -0.5");
 }
 
 TEST(CoefficientBounds, RejectsInvertedBounds) {

@@ -138,7 +138,9 @@ struct AdaptiveBacksteppingConfig {
     return law_settings().check();
   }
 #if QUADCTL_HAS_EXCEPTIONS
-  void validate() const { throw_if_invalid(check()); }
+  void validate() const {
+    throw_if_invalid(check());
+  }
 #endif
 };
 
@@ -164,11 +166,17 @@ class AdaptiveBacksteppingController {
     reset();
   }
 
-  const Config& config() const noexcept { return config_; }
-  const BacksteppingLaws<Scalar>& laws() const noexcept { return laws_; }
+  const Config& config() const noexcept {
+    return config_;
+  }
+  const BacksteppingLaws<Scalar>& laws() const noexcept {
+    return laws_;
+  }
 
   /// Estimates at their nominal values, command filter at rest level.
-  void reset() noexcept { reset(CoefficientEstimates<Scalar>::from_params(config_.nominal)); }
+  void reset() noexcept {
+    reset(CoefficientEstimates<Scalar>::from_params(config_.nominal));
+  }
   /// Given initial estimates (clamped into the bounds), command filter at rest level.
   void reset(const CoefficientEstimates<Scalar>& estimates) noexcept {
     state_.estimates = laws_.clamped(estimates);
@@ -190,16 +198,26 @@ class AdaptiveBacksteppingController {
     return s;
   }
 
-  const InternalState& state() const noexcept { return state_; }
+  const InternalState& state() const noexcept {
+    return state_;
+  }
   /// Replace the internal state (e.g. from the simulator's continuous mode); estimates clamped.
   void set_state(const InternalState& state) noexcept {
     state_ = state;
     state_.estimates = laws_.clamped(state.estimates);
   }
-  const CoefficientEstimates<Scalar>& estimates() const noexcept { return state_.estimates; }
-  Scalar mass_estimate() const noexcept { return state_.estimates.thrust; }
-  const Vector3<Scalar>& inertia_estimate() const noexcept { return state_.estimates.torque; }
-  const Vector3<Scalar>& rho_estimate() const noexcept { return state_.estimates.coupling; }
+  const CoefficientEstimates<Scalar>& estimates() const noexcept {
+    return state_.estimates;
+  }
+  Scalar mass_estimate() const noexcept {
+    return state_.estimates.thrust;
+  }
+  const Vector3<Scalar>& inertia_estimate() const noexcept {
+    return state_.estimates.torque;
+  }
+  const Vector3<Scalar>& rho_estimate() const noexcept {
+    return state_.estimates.coupling;
+  }
 
   /// Pure core: the command for (measured, reference) at the given internal state.
   Result compute(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
@@ -237,7 +255,8 @@ class AdaptiveBacksteppingController {
     Result r;
     Scalar mass = internal.estimates.thrust;
     if (!(std::abs(mass) <= InputGuard<Scalar>::kMaxMagnitude)) mass = config_.nominal.mass;
-    mass = laws_.clamped(CoefficientEstimates<Scalar>{mass, config_.nominal.inertia,
+    mass = laws_
+               .clamped(CoefficientEstimates<Scalar>{mass, config_.nominal.inertia,
                                                      Vector3<Scalar>::Zero()})
                .thrust;
     r.command.thrust =
@@ -266,8 +285,7 @@ class AdaptiveBacksteppingController {
     const Vector7<Scalar> v = est.to_vector();
     const auto& proj = laws_.projection();
     for (int i = 0; i < kCoefficientCount; ++i) {
-      if (ch[std::size_t(i)].rate > Scalar(0) &&
-          (v[i] <= proj.lower[i] || v[i] >= proj.upper[i])) {
+      if (ch[std::size_t(i)].rate > Scalar(0) && (v[i] <= proj.lower[i] || v[i] >= proj.upper[i])) {
         r.report.raise(StatusFlag::kEstimateAtBound);
         break;
       }

@@ -65,7 +65,7 @@ struct BacksteppingLawSettings {
 template <typename Scalar>
 struct LawEvaluation {
   BacksteppingDiagnostics<Scalar> diagnostics;
-  Vector3<Scalar> thrust_axis = unit_z<Scalar>();   ///< Rf = R a3 (measured)
+  Vector3<Scalar> thrust_axis = unit_z<Scalar>();                ///< Rf = R a3 (measured)
   Vector3<Scalar> coupling_regressor = Vector3<Scalar>::Zero();  ///< (thetadot psidot, ...)
   StepReport report;
   bool valid = false;  ///< false: inputs rejected, nothing else is meaningful
@@ -85,7 +85,7 @@ inline bool sane(const Eigen::MatrixBase<Derived>& v) noexcept {
   return (v.array().abs() <= InputGuard<Scalar>::kMaxMagnitude).all();
 }
 template <typename Scalar>
-inline bool sane(Scalar v) noexcept {
+inline bool sane_scalar(Scalar v) noexcept {
   return std::abs(v) <= InputGuard<Scalar>::kMaxMagnitude;
 }
 /// Continuous dead-zone: 0 inside |error| < width, rising to 1 away from it (no chattering).
@@ -133,8 +133,9 @@ class BacksteppingLaws {
            detail::sane(measured.euler) && detail::sane(measured.euler_rate) &&
            detail::sane(reference.position) && detail::sane(reference.velocity) &&
            detail::sane(reference.acceleration) && detail::sane(reference.jerk) &&
-           detail::sane(reference.snap) && detail::sane(reference.yaw) &&
-           detail::sane(reference.yaw_rate) && detail::sane(reference.yaw_acceleration) &&
+           detail::sane(reference.snap) && detail::sane_scalar(reference.yaw) &&
+           detail::sane_scalar(reference.yaw_rate) &&
+           detail::sane_scalar(reference.yaw_acceleration) &&
            detail::sane(internal.estimates.to_vector()) && detail::sane(internal.filter);
   }
 
@@ -161,8 +162,8 @@ class BacksteppingLaws {
 
     // Desired specific force f_d = g a3 + etaddot_d - e1 - k1 e1dot - k2 e2: the vector that makes
     // V2-dot = -e1'k1e1 - e2'k2e2 when Fbar Rf = f_d (corrected (24)-(26)).
-    d.desired_force = reference.acceleration - err.e1 - k.k1.cwiseProduct(err.e1_dot) -
-                      k.k2.cwiseProduct(err.e2);
+    d.desired_force =
+        reference.acceleration - err.e1 - k.k1.cwiseProduct(err.e1_dot) - k.k2.cwiseProduct(err.e2);
     d.desired_force[2] += settings_.gravity;
 
     out.thrust_axis = thrust_direction(measured.euler);
@@ -175,7 +176,8 @@ class BacksteppingLaws {
         std::abs(d.e2_dot_thrust_axis) >= settings_.eq40_guard) {
       d.nominal.thrust = err.e2.dot(d.desired_force) / d.e2_dot_thrust_axis;
     } else {
-      if (settings_.thrust_law == ThrustLaw::kPaperEq40) out.report.raise(StatusFlag::kThrustLawGuard);
+      if (settings_.thrust_law == ThrustLaw::kPaperEq40)
+        out.report.raise(StatusFlag::kThrustLawGuard);
       d.nominal.thrust = d.desired_force.dot(out.thrust_axis);
     }
 
@@ -211,7 +213,8 @@ class BacksteppingLaws {
       out.report.merge(rp.report);
       d.attitude_command << rp.roll, rp.pitch;
       for (int axis = 0; axis < 2; ++axis) {
-        const typename CommandFilter<Scalar>::Vector2 x = internal.filter.template segment<2>(2 * axis);
+        const typename CommandFilter<Scalar>::Vector2 x =
+            internal.filter.template segment<2>(2 * axis);
         target.angle[axis] = x[0];
         target.rate[axis] = x[1];
         target.acceleration[axis] = filter_.acceleration(x, d.attitude_command[axis]);
@@ -245,8 +248,10 @@ class BacksteppingLaws {
                 detail::dead_zone_scale(d.errors.e2.norm(), ch[0].dead_zone);
     for (int i = 0; i < 3; ++i) {
       const Scalar e = d.errors.rate[i];
-      const Scalar s_torque = detail::dead_zone_scale(std::abs(e), ch[std::size_t(1 + i)].dead_zone);
-      const Scalar s_coupling = detail::dead_zone_scale(std::abs(e), ch[std::size_t(4 + i)].dead_zone);
+      const Scalar s_torque =
+          detail::dead_zone_scale(std::abs(e), ch[std::size_t(1 + i)].dead_zone);
+      const Scalar s_coupling =
+          detail::dead_zone_scale(std::abs(e), ch[std::size_t(4 + i)].dead_zone);
       driver[1 + i] = -d.nominal.torque[i] * e * s_torque;
       driver[4 + i] = e * eval.coupling_regressor[i] * s_coupling;
     }
@@ -273,7 +278,8 @@ class BacksteppingLaws {
     rate.template head<kCoefficientCount>() = estimate_rate(eval, internal.estimates);
     if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
       for (int axis = 0; axis < 2; ++axis) {
-        const typename CommandFilter<Scalar>::Vector2 x = internal.filter.template segment<2>(2 * axis);
+        const typename CommandFilter<Scalar>::Vector2 x =
+            internal.filter.template segment<2>(2 * axis);
         rate.template segment<2>(kCoefficientCount + 2 * axis) =
             filter_.derivative(x, eval.diagnostics.attitude_command[axis]);
       }
@@ -290,7 +296,8 @@ class BacksteppingLaws {
         internal.estimates.to_vector(), raw_adaptation(eval, internal.estimates), dt));
     if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
       for (int axis = 0; axis < 2; ++axis) {
-        const typename CommandFilter<Scalar>::Vector2 x = internal.filter.template segment<2>(2 * axis);
+        const typename CommandFilter<Scalar>::Vector2 x =
+            internal.filter.template segment<2>(2 * axis);
         next.filter.template segment<2>(2 * axis) =
             filter_.step(x, eval.diagnostics.attitude_command[axis], dt);
       }

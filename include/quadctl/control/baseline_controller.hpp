@@ -74,7 +74,9 @@ struct BaselineConfig {
     return {};
   }
 #if QUADCTL_HAS_EXCEPTIONS
-  void validate() const { throw_if_invalid(check()); }
+  void validate() const {
+    throw_if_invalid(check());
+  }
 #endif
 };
 
@@ -107,7 +109,9 @@ class BaselineController {
     cos_max_tilt_ = std::cos(config.max_tilt);
   }
 
-  const Config& config() const noexcept { return config_; }
+  const Config& config() const noexcept {
+    return config_;
+  }
 
   Result compute(const State<Scalar>& measured,
                  const FlatOutput<Scalar>& reference) const noexcept {
@@ -153,9 +157,9 @@ class BaselineController {
 
     // (66): e_R = vee(Rd'R - R'Rd)/2, e_W = Omega - R'Rd Omega_d with Omega_d = Rd'(psidot_d a3).
     const Matrix3<Scalar> skew = rd.transpose() * r - r.transpose() * rd;
-    out.rotation_error =
-        Scalar(0.5) * Vector3<Scalar>(skew(2, 1), skew(0, 2), skew(1, 0));
-    const Vector3<Scalar> body_rate = body_rate_from_euler_rate(measured.euler, measured.euler_rate);
+    out.rotation_error = Scalar(0.5) * Vector3<Scalar>(skew(2, 1), skew(0, 2), skew(1, 0));
+    const Vector3<Scalar> body_rate =
+        body_rate_from_euler_rate(measured.euler, measured.euler_rate);
     const Vector3<Scalar> desired_rate = reference.yaw_rate * rd.row(2).transpose();
     out.rate_error = body_rate - r.transpose() * (rd * desired_rate);
     const Vector3<Scalar> momentum = config_.nominal.inertia.cwiseProduct(body_rate);

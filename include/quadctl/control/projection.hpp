@@ -68,7 +68,8 @@ struct BoxProjection {
   /// Clamp into [lower, upper]; NaN maps to the lower bound.
   Vector clamp(const Vector& v) const noexcept {
     Vector out;
-    for (int i = 0; i < N; ++i) out[i] = clamp_finite(v[i], lower[i], upper[i]);
+    for (int i = 0; i < N; ++i)
+      out[i] = clamp_finite(v[i], lower[i], upper[i]);
     return out;
   }
 

@@ -80,10 +80,8 @@ struct BacksteppingGains {
   Vector3<Scalar> rate = Vector3<Scalar>(Scalar(10), Scalar(10), Scalar(2));
 
   ValidationError check() const noexcept {
-    const char* names[4][3] = {{"k1.x", "k1.y", "k1.z"},
-                               {"k2.x", "k2.y", "k2.z"},
-                               {"k3", "k5", "k7"},
-                               {"k4", "k6", "k8"}};
+    const char* names[4][3] = {
+        {"k1.x", "k1.y", "k1.z"}, {"k2.x", "k2.y", "k2.z"}, {"k3", "k5", "k7"}, {"k4", "k6", "k8"}};
     const Vector3<Scalar>* all[4] = {&k1, &k2, &angle, &rate};
     for (int g = 0; g < 4; ++g) {
       for (int i = 0; i < 3; ++i) {
@@ -163,9 +161,9 @@ struct CoefficientBounds {
 /// tau = torque .* taubar, coupling = rho-hat.
 template <typename Scalar>
 struct CoefficientEstimates {
-  Scalar thrust = Scalar(1);                                ///< m-hat | (m/kF)-hat
-  Vector3<Scalar> torque = Vector3<Scalar>::Ones();         ///< I-hat | (I/(d kF), I/kM)-hat
-  Vector3<Scalar> coupling = Vector3<Scalar>::Zero();       ///< rho-hat (phi, theta, psi)
+  Scalar thrust = Scalar(1);                           ///< m-hat | (m/kF)-hat
+  Vector3<Scalar> torque = Vector3<Scalar>::Ones();    ///< I-hat | (I/(d kF), I/kM)-hat
+  Vector3<Scalar> coupling = Vector3<Scalar>::Zero();  ///< rho-hat (phi, theta, psi)
 
   Vector7<Scalar> to_vector() const noexcept {
     Vector7<Scalar> v;
@@ -235,12 +233,12 @@ struct ControllerState {
 /// Tracking errors of Section 3.2. Attitude quantities are ordered (roll, pitch, yaw).
 template <typename Scalar>
 struct TrackingErrors {
-  Vector3<Scalar> e1 = Vector3<Scalar>::Zero();      ///< eta - eta_d
-  Vector3<Scalar> e1_dot = Vector3<Scalar>::Zero();  ///< etadot - etadot_d
-  Vector3<Scalar> e2 = Vector3<Scalar>::Zero();      ///< e1_dot + k1 e1
-  Vector3<Scalar> angle = Vector3<Scalar>::Zero();   ///< (e3, e5, e7) = Theta - Theta_d
+  Vector3<Scalar> e1 = Vector3<Scalar>::Zero();         ///< eta - eta_d
+  Vector3<Scalar> e1_dot = Vector3<Scalar>::Zero();     ///< etadot - etadot_d
+  Vector3<Scalar> e2 = Vector3<Scalar>::Zero();         ///< e1_dot + k1 e1
+  Vector3<Scalar> angle = Vector3<Scalar>::Zero();      ///< (e3, e5, e7) = Theta - Theta_d
   Vector3<Scalar> angle_dot = Vector3<Scalar>::Zero();  ///< (e3dot, e5dot, e7dot)
-  Vector3<Scalar> rate = Vector3<Scalar>::Zero();    ///< (e4, e6, e8) = angle_dot + k angle
+  Vector3<Scalar> rate = Vector3<Scalar>::Zero();       ///< (e4, e6, e8) = angle_dot + k angle
 
   Scalar e3() const noexcept { return angle[0]; }
   Scalar e4() const noexcept { return rate[0]; }
@@ -270,8 +268,9 @@ template <typename Scalar>
 struct BacksteppingDiagnostics {
   TrackingErrors<Scalar> errors;
   NominalInputs<Scalar> nominal;
-  AttitudeTarget<Scalar> attitude;                          ///< references used by (41)-(43)
-  Eigen::Matrix<Scalar, 2, 1> attitude_command = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< raw (61)-(62) angles
+  AttitudeTarget<Scalar> attitude;  ///< references used by (41)-(43)
+  Eigen::Matrix<Scalar, 2, 1> attitude_command =
+      Eigen::Matrix<Scalar, 2, 1>::Zero();                  ///< raw (61)-(62) angles
   Vector3<Scalar> desired_force = Vector3<Scalar>::Zero();  ///< f_d [m/s^2]
   Scalar e2_dot_thrust_axis = Scalar(0);                    ///< e2' Rf (eq (40)'s divisor)
   Scalar cos_tilt = Scalar(1);  ///< cos of the measured tilt, Rf_z = cos(phi) cos(theta)

@@ -41,9 +41,7 @@ template <typename Scalar>
 struct YawFrame {
   Scalar cos_yaw, sin_yaw;
   Scalar along(const Vector3<Scalar>& v) const noexcept { return v[0] * cos_yaw + v[1] * sin_yaw; }
-  Scalar across(const Vector3<Scalar>& v) const noexcept {
-    return v[0] * sin_yaw - v[1] * cos_yaw;
-  }
+  Scalar across(const Vector3<Scalar>& v) const noexcept { return v[0] * sin_yaw - v[1] * cos_yaw; }
 };
 
 template <typename Scalar>
@@ -81,10 +79,11 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& f
 
 /// Angles and their first and second derivatives from f, f', f'' and (psi, psi', psi'').
 template <typename Scalar>
-inline RollPitchReference<Scalar> roll_pitch_from_force(
-    const Vector3<Scalar>& force, const Vector3<Scalar>& force_rate,
-    const Vector3<Scalar>& force_acceleration, Scalar yaw, Scalar yaw_rate,
-    Scalar yaw_acceleration) noexcept {
+inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& force,
+                                                        const Vector3<Scalar>& force_rate,
+                                                        const Vector3<Scalar>& force_acceleration,
+                                                        Scalar yaw, Scalar yaw_rate,
+                                                        Scalar yaw_acceleration) noexcept {
   using std::asin;
   using std::sqrt;
   RollPitchReference<Scalar> out;
@@ -94,13 +93,13 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(
     return out;
   }
   const detail::YawFrame<Scalar> frame{std::cos(yaw), std::sin(yaw)};
-  // Unit vector b = f/n and its derivatives: f = n b, f' = n' b + n b', f'' = n'' b + 2 n' b' + n b''.
+  // Unit vector b = f/n and its derivatives: f = n b, f' = n' b + n b', f'' = n'' b + 2 n' b' + n
+  // b''.
   const Vector3<Scalar> b = force / n;
   const Scalar n_dot = b.dot(force_rate);
   const Vector3<Scalar> b_dot = (force_rate - n_dot * b) / n;
   const Scalar n_ddot = b_dot.dot(force_rate) + b.dot(force_acceleration);
-  const Vector3<Scalar> b_ddot =
-      (force_acceleration - Scalar(2) * n_dot * b_dot - n_ddot * b) / n;
+  const Vector3<Scalar> b_ddot = (force_acceleration - Scalar(2) * n_dot * b_dot - n_ddot * b) / n;
 
   // a = A(b), c = C(b); d/dt A(v) = A(v') - psi' C(v), d/dt C(v) = C(v') + psi' A(v).
   const Scalar w = yaw_rate, w_dot = yaw_acceleration;
