@@ -1,10 +1,11 @@
 // Parameter projection for bounded adaptive laws (docs/theory.md, "Projection").
 //
 // For a box Omega = [lo, hi] per parameter, Proj(c_hat, y) modifies the raw rate y so that the
-// estimate cannot leave Omega, while (c - c_hat)(Proj(c_hat, y) - y) <= 0 for the true value c
+// estimate cannot leave Omega, while (c_hat - c)(Proj(c_hat, y) - y) <= 0 for the true value c
 // (inside the bounds for the hard operator, inside [lo + layer, hi - layer] for the smooth one).
-// That inequality is what keeps the Lyapunov argument of Theorem 1 valid: the parameter-error term
-// -(c~/gamma) Proj(...) of V-dot differs from the unprojected one by a non-positive amount.
+// With the paper's c~ = c - c_hat that is c~ (Proj - y) >= 0, which keeps the Lyapunov argument
+// of Theorem 1 valid: the parameter term -(c~/gamma) Proj(...) of V-dot differs from the
+// unprojected one by a non-positive amount.
 #pragma once
 
 #include <algorithm>
