@@ -58,8 +58,8 @@ TEST(FlatReference, DerivativesMatchFiniteDifferencesOfIndependentAngles) {
   const double step = 1e-3;
   double worst_rate = 0, worst_acc = 0;
   for (double t = 0.5; t < 10; t += 0.41) {
-    const auto rp = roll_pitch_from_force(h.f(t), h.df(t), h.ddf(t), h.yaw(t), h.dyaw(t),
-                                          h.ddyaw(t));
+    const auto rp =
+        roll_pitch_from_force(h.f(t), h.df(t), h.ddf(t), h.yaw(t), h.dyaw(t), h.ddyaw(t));
     // 5-point stencils (error O(step^4)) of the independently computed angles.
     Eigen::Vector2d a[5];
     for (int i = 0; i < 5; ++i) {
@@ -67,11 +67,13 @@ TEST(FlatReference, DerivativesMatchFiniteDifferencesOfIndependentAngles) {
       a[i] = independent_angles(h.f(s), h.yaw(s));
     }
     const Eigen::Vector2d d1 = (a[0] - 8 * a[1] + 8 * a[3] - a[4]) / (12 * step);
-    const Eigen::Vector2d d2 = (-a[0] + 16 * a[1] - 30 * a[2] + 16 * a[3] - a[4]) / (12 * step * step);
-    worst_rate = std::max(worst_rate, (d1 - Eigen::Vector2d(rp.roll_rate, rp.pitch_rate)).cwiseAbs().maxCoeff());
-    worst_acc = std::max(worst_acc, (d2 - Eigen::Vector2d(rp.roll_acceleration, rp.pitch_acceleration))
-                                        .cwiseAbs()
-                                        .maxCoeff());
+    const Eigen::Vector2d d2 =
+        (-a[0] + 16 * a[1] - 30 * a[2] + 16 * a[3] - a[4]) / (12 * step * step);
+    worst_rate = std::max(
+        worst_rate, (d1 - Eigen::Vector2d(rp.roll_rate, rp.pitch_rate)).cwiseAbs().maxCoeff());
+    worst_acc = std::max(
+        worst_acc,
+        (d2 - Eigen::Vector2d(rp.roll_acceleration, rp.pitch_acceleration)).cwiseAbs().maxCoeff());
   }
   std::cout << "[flat_reference] max |analytic - finite difference|: rate " << worst_rate
             << " rad/s, acceleration " << worst_acc << " rad/s^2\n";

@@ -41,10 +41,18 @@ TEST(Projection, LyapunovInequalityHoldsForRandomSamples) {
     // Estimates on the bounds, inside the boundary layers, and anywhere inside.
     double c_hat;
     switch (i % 4) {
-      case 0: c_hat = u(rng) < 0.5 ? kLo : kHi; break;
-      case 1: c_hat = kLo + layer * u(rng); break;
-      case 2: c_hat = kHi - layer * u(rng); break;
-      default: c_hat = kLo + (kHi - kLo) * u(rng); break;
+      case 0:
+        c_hat = u(rng) < 0.5 ? kLo : kHi;
+        break;
+      case 1:
+        c_hat = kLo + layer * u(rng);
+        break;
+      case 2:
+        c_hat = kHi - layer * u(rng);
+        break;
+      default:
+        c_hat = kLo + (kHi - kLo) * u(rng);
+        break;
     }
     const double y = rate(rng);
     const double ph = project_hard(c_hat, y, kLo, kHi);
@@ -66,7 +74,8 @@ TEST(Projection, LyapunovInequalityHoldsForRandomSamples) {
 TEST(Projection, SmoothOperatorIsLipschitzInTheEstimate) {
   const double layer = 0.1, y = 3.0;
   for (double c = kHi - 0.2; c < kHi; c += 1e-3) {
-    const double d = project_smooth(c + 1e-3, y, kLo, kHi, layer) - project_smooth(c, y, kLo, kHi, layer);
+    const double d =
+        project_smooth(c + 1e-3, y, kLo, kHi, layer) - project_smooth(c, y, kLo, kHi, layer);
     EXPECT_LE(std::abs(d), y * 1e-3 / layer + 1e-12);
   }
 }
