@@ -6,3 +6,4 @@ quadctl_add_test(control_projection_test SOURCES projection_test.cpp LABELS cont
 quadctl_add_test(control_command_filter_test SOURCES command_filter_test.cpp LABELS control)
 quadctl_add_test(control_flat_reference_test SOURCES flat_reference_test.cpp LABELS control)
 quadctl_add_test(control_lyapunov_test SOURCES lyapunov_test.cpp LABELS control)
+quadctl_add_test(control_adaptive_backstepping_test SOURCES adaptive_backstepping_test.cpp LABELS control)

@@ -1,0 +1,430 @@
+// Include the allocation guard before any Eigen header.
+#include "support/eigen_no_malloc.hpp"
+//
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <new>
+
+#include "quadctl/control/adaptive_backstepping.hpp"
+
+namespace {
+std::atomic<long> g_news{0};
+}  // namespace
+
+// Counting global operator new: catches std allocations that Eigen's guard cannot see.
+void* operator new(std::size_t n) {
+  ++g_news;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace quadctl {
+namespace {
+
+template <typename Scalar>
+struct Tol;
+template <>
+struct Tol<double> {
+  static constexpr double kTight = 1e-12;
+};
+template <>
+struct Tol<float> {
+  static constexpr float kTight = 2e-5F;
+};
+
+template <typename Scalar>
+class AdaptiveBackstepping : public ::testing::Test {};
+using Scalars = ::testing::Types<double, float>;
+TYPED_TEST_SUITE(AdaptiveBackstepping, Scalars);
+
+template <typename Scalar>
+FlatOutput<Scalar> moving_reference() {
+  FlatOutput<Scalar> r;
+  r.position = Vector3<Scalar>(Scalar(0.3), Scalar(-0.2), Scalar(1.0));
+  r.velocity = Vector3<Scalar>(Scalar(0.1), Scalar(0.2), Scalar(0));
+  r.acceleration = Vector3<Scalar>(Scalar(0.4), Scalar(-0.3), Scalar(0.1));
+  r.jerk = Vector3<Scalar>(Scalar(0.2), Scalar(0.1), Scalar(0));
+  r.snap = Vector3<Scalar>(Scalar(-0.1), Scalar(0.3), Scalar(0));
+  r.yaw = Scalar(0.2);
+  r.yaw_rate = Scalar(0.05);
+  return r;
+}
+
+template <typename Scalar>
+State<Scalar> perturbed_state() {
+  State<Scalar> s;
+  s.position = Vector3<Scalar>(Scalar(0.35), Scalar(-0.25), Scalar(0.9));
+  s.velocity = Vector3<Scalar>(Scalar(0.0), Scalar(0.3), Scalar(-0.1));
+  s.euler = Vector3<Scalar>(Scalar(0.05), Scalar(-0.03), Scalar(0.25));
+  s.euler_rate = Vector3<Scalar>(Scalar(0.2), Scalar(-0.1), Scalar(0.05));
+  return s;
+}
+
+TYPED_TEST(AdaptiveBackstepping, HoverOnReferenceWithTrueEstimatesGivesWeight) {
+  using S = TypeParam;
+  AdaptiveBacksteppingController<S> c;
+  State<S> s;
+  s.position[2] = S(1);
+  FlatOutput<S> ref;
+  ref.position[2] = S(1);
+  const auto r = c.compute(s, ref, c.state());
+  EXPECT_TRUE(r.report.ok()) << r.report.flags;
+  EXPECT_NEAR(r.command.thrust, S(9.8), S(10) * Tol<S>::kTight);
+  EXPECT_NEAR(r.command.torque.norm(), S(0), Tol<S>::kTight);
+  EXPECT_NEAR(r.diagnostics.nominal.thrust, S(9.8), S(10) * Tol<S>::kTight);
+}
+
+TYPED_TEST(AdaptiveBackstepping, VectorLawAndEq40MatchTheirFormulas) {
+  using S = TypeParam;
+  AdaptiveBacksteppingConfig<S> cfg;
+  AdaptiveBacksteppingController<S> vec(cfg);
+  cfg.thrust_law = ThrustLaw::kPaperEq40;
+  AdaptiveBacksteppingController<S> eq40(cfg);
+  const State<S> s = perturbed_state<S>();
+  const FlatOutput<S> ref = moving_reference<S>();
+  const auto rv = vec.compute(s, ref, vec.state());
+  const auto re = eq40.compute(s, ref, eq40.state());
+  const auto& d = rv.diagnostics;
+  const Vector3<S> rf = thrust_direction(s.euler);
+  // f_d = g a3 + etaddot_d - e1 - k1 e1dot - k2 e2.
+  const BacksteppingGains<S>& k = cfg.gains;
+  const Vector3<S> e1 = s.position - ref.position, e1d = s.velocity - ref.velocity;
+  const Vector3<S> e2 = e1d + k.k1.cwiseProduct(e1);
+  Vector3<S> fd = ref.acceleration - e1 - k.k1.cwiseProduct(e1d) - k.k2.cwiseProduct(e2);
+  fd[2] += S(9.8);
+  EXPECT_LT((d.desired_force - fd).norm(), Tol<S>::kTight * S(10));
+  EXPECT_NEAR(d.nominal.thrust, fd.dot(rf), Tol<S>::kTight * S(10));
+  // Corrected (40): Fbar = (e2'Rf)^-1 e2'(g a3 + etaddot_d - k1 e1dot - e1 - k2 e2).
+  EXPECT_NEAR(re.diagnostics.nominal.thrust, e2.dot(fd) / e2.dot(rf), Tol<S>::kTight * S(100));
+  EXPECT_FALSE(re.report.has(StatusFlag::kThrustLawGuard));
+  // Eq (16): F = mhat Fbar, tau = Ihat taubar.
+  EXPECT_NEAR(rv.command.thrust, vec.mass_estimate() * d.nominal.thrust, Tol<S>::kTight * S(10));
+  EXPECT_LT((rv.command.torque - vec.inertia_estimate().cwiseProduct(d.nominal.torque)).norm(),
+            Tol<S>::kTight);
+}
+
+TYPED_TEST(AdaptiveBackstepping, TorqueLawsMatchEquations41To43) {
+  using S = TypeParam;
+  AdaptiveBacksteppingConfig<S> cfg;
+  cfg.attitude_reference = AttitudeReference::kFeedForward;
+  AdaptiveBacksteppingController<S> c(cfg);
+  auto est = c.estimates();
+  est.coupling = Vector3<S>(S(-0.4), S(0.3), S(0.1));
+  c.reset(est);
+  const State<S> s = perturbed_state<S>();
+  const FlatOutput<S> ref = moving_reference<S>();
+  const auto r = c.compute(s, ref, c.state());
+  const auto& d = r.diagnostics;
+  const BacksteppingGains<S>& k = cfg.gains;
+  const Vector3<S> w(s.euler_rate[1] * s.euler_rate[2], s.euler_rate[0] * s.euler_rate[2],
+                     s.euler_rate[0] * s.euler_rate[1]);
+  for (int i = 0; i < 3; ++i) {
+    const S e = s.euler[i] - d.attitude.angle[i];
+    const S ed = s.euler_rate[i] - d.attitude.rate[i];
+    const S nu = ed + k.angle[i] * e;
+    const S expected =
+        -e - k.angle[i] * ed - k.rate[i] * nu + d.attitude.acceleration[i] - est.coupling[i] * w[i];
+    EXPECT_NEAR(d.nominal.torque[i], expected, Tol<S>::kTight * S(100)) << i;
+    EXPECT_NEAR(d.errors.rate[i], nu, Tol<S>::kTight * S(10));
+  }
+  // The feed-forward references are eqs (61)-(62) of f_d with jerk and snap.
+  EXPECT_NEAR(d.attitude.angle[2], ref.yaw, Tol<S>::kTight);
+}
+
+TYPED_TEST(AdaptiveBackstepping, AdaptationRateIsProjectedLawPlusFilterDynamics) {
+  using S = TypeParam;
+  AdaptiveBacksteppingConfig<S> cfg = AdaptiveBacksteppingConfig<S>::paper_simulation();
+  AdaptiveBacksteppingController<S> c(cfg);
+  const State<S> s = perturbed_state<S>();
+  const FlatOutput<S> ref = moving_reference<S>();
+  c.reset(c.estimates(), s, ref);
+  auto internal = c.state();
+  internal.filter += Vector4<S>(S(0.01), S(0.2), S(-0.02), S(0.1));
+  const auto r = c.compute(s, ref, internal);
+  const auto rate = c.adaptation_rate(s, ref, internal);
+  const auto& d = r.diagnostics;
+  // (44): mhatdot = -gamma_m Fbar e2'Rf; (45): rhohatdot = gamma e4 thetadot psidot,
+  // Ihatdot_x = -gamma_x taubar_x e4.
+  EXPECT_NEAR(rate[0], -S(1.5) * d.nominal.thrust * d.e2_dot_thrust_axis, Tol<S>::kTight * S(100));
+  EXPECT_NEAR(rate[4], d.errors.rate[0] * s.euler_rate[1] * s.euler_rate[2], Tol<S>::kTight);
+  // Inertia starts at nominal, inside its bounds: unprojected.
+  EXPECT_NEAR(rate[1], -d.nominal.torque[0] * d.errors.rate[0], Tol<S>::kTight * S(100));
+  // Filter: x1' = x2, x2' = wn^2 (u - x1) - 2 zeta wn x2.
+  const S wn = S(40), z = S(0.9);
+  EXPECT_NEAR(rate[7], internal.filter[1], Tol<S>::kTight);
+  EXPECT_NEAR(
+      rate[8],
+      wn * wn * (d.attitude_command[0] - internal.filter[0]) - S(2) * z * wn * internal.filter[1],
+      Tol<S>::kTight * S(1000));
+  EXPECT_NEAR(rate[8], d.attitude.acceleration[0], Tol<S>::kTight * S(100));
+}
+
+TYPED_TEST(AdaptiveBackstepping, StepReturnsComputeAndAdvancesTheState) {
+  using S = TypeParam;
+  auto cfg = AdaptiveBacksteppingConfig<S>::paper_simulation();
+  cfg.adaptation.set_rates(S(1.5), S(5e-3), S(1));  // one step stays inside the bounds
+  AdaptiveBacksteppingController<S> c(cfg);
+  const State<S> s = perturbed_state<S>();
+  const FlatOutput<S> ref = moving_reference<S>();
+  c.reset(c.estimates(), s, ref);
+  const auto before = c.state();
+  const auto expected = c.compute(s, ref, before);
+  const auto rate = c.adaptation_rate(s, ref, before);
+  const S dt = S(1e-3);
+  const auto r = c.step(s, ref, dt);
+  EXPECT_EQ(r.command.thrust, expected.command.thrust);
+  EXPECT_EQ(r.command.torque, expected.command.torque);
+  const auto after = c.state().to_vector();
+  // Estimates: projected Euler step (inside the bounds here).
+  EXPECT_LT((after.template head<7>() -
+             (before.to_vector().template head<7>() + dt * rate.template head<7>()))
+                .norm(),
+            Tol<S>::kTight);
+  // Filter: exact step, equal to Euler to O(dt^2) and moving in the direction of the rate.
+  for (int i = 7; i < 11; ++i) {
+    EXPECT_NEAR(after[i] - before.to_vector()[i], dt * rate[i],
+                S(0.05) * std::abs(dt * rate[i]) + Tol<S>::kTight)
+        << i;
+  }
+}
+
+TYPED_TEST(AdaptiveBackstepping, Eq40GuardFallsBackToVectorLaw) {
+  using S = TypeParam;
+  AdaptiveBacksteppingConfig<S> cfg;
+  cfg.thrust_law = ThrustLaw::kPaperEq40;
+  AdaptiveBacksteppingController<S> c(cfg);
+  State<S> s;
+  s.position[2] = S(1);
+  s.velocity[0] = S(0.5);  // e2 horizontal, Rf vertical: e2'Rf = 0 exactly
+  FlatOutput<S> ref;
+  ref.position[2] = S(1);
+  const auto r = c.compute(s, ref, c.state());
+  EXPECT_TRUE(r.report.has(StatusFlag::kThrustLawGuard));
+  EXPECT_EQ(r.report.status, StepStatus::kLimited);
+  EXPECT_TRUE(r.command.all_finite());
+  EXPECT_NEAR(r.diagnostics.nominal.thrust, r.diagnostics.desired_force.dot(unit_z<S>()),
+              Tol<S>::kTight * S(10));
+  // Just above the guard, (40) is used.
+  s.velocity[2] = S(2e-3);
+  EXPECT_FALSE(c.compute(s, ref, c.state()).report.has(StatusFlag::kThrustLawGuard));
+}
+
+TYPED_TEST(AdaptiveBackstepping, ThrustClampedTiltFlaggedBoundFlagged) {
+  using S = TypeParam;
+  AdaptiveBacksteppingController<S> c(AdaptiveBacksteppingConfig<S>::paper_simulation());
+  State<S> s;
+  s.position[2] = S(-5);  // far below: large upward demand
+  FlatOutput<S> ref;
+  auto r = c.compute(s, ref, c.state());
+  EXPECT_EQ(r.command.thrust, S(24.5));
+  EXPECT_TRUE(r.report.has(StatusFlag::kThrustClamped));
+  s.position[2] = S(0);
+  s.euler[0] = S(1.2);
+  EXPECT_TRUE(c.compute(s, ref, c.state()).report.has(StatusFlag::kTiltLimit));
+  s.euler[0] = S(0);
+  auto est = c.estimates();
+  est.thrust = S(0.5);  // the lower bound, and adapting
+  c.reset(est);
+  EXPECT_TRUE(c.compute(s, ref, c.state()).report.has(StatusFlag::kEstimateAtBound));
+  // Robust preset: inertia not adapted, so sitting on a bound is not reported.
+  AdaptiveBacksteppingController<S> robust;
+  auto e2 = robust.estimates();
+  e2.torque *= S(0.5);
+  robust.reset(e2);
+  EXPECT_FALSE(robust.compute(s, ref, robust.state()).report.has(StatusFlag::kEstimateAtBound));
+}
+
+TYPED_TEST(AdaptiveBackstepping, DeadZoneAndLeakage) {
+  using S = TypeParam;
+  AdaptiveBacksteppingConfig<S> cfg;
+  cfg.adaptation[Coefficient::kThrust].dead_zone = S(0.05);
+  cfg.adaptation[Coefficient::kThrust].leakage = S(0);
+  AdaptiveBacksteppingController<S> c(cfg);
+  State<S> s;
+  s.velocity[2] = S(0.04);  // |e2| = 0.04 < 0.05
+  FlatOutput<S> ref;
+  EXPECT_EQ(c.adaptation_rate(s, ref, c.state())[0], S(0));
+  s.velocity[2] = S(0.1);  // outside: scaled by 1 - 0.05/0.1
+  const auto r = c.compute(s, ref, c.state());
+  EXPECT_NEAR(c.adaptation_rate(s, ref, c.state())[0],
+              -S(0.3) * S(0.5) * r.diagnostics.nominal.thrust * r.diagnostics.e2_dot_thrust_axis,
+              Tol<S>::kTight * S(10));
+  // Leakage: zero errors, estimate off nominal -> pulled back at gamma * sigma.
+  AdaptiveBacksteppingConfig<S> leaky;
+  leaky.adaptation[Coefficient::kThrust].leakage = S(0.2);
+  AdaptiveBacksteppingController<S> l(leaky);
+  auto est = l.estimates();
+  est.thrust = S(1.5);
+  l.reset(est);
+  State<S> hover;
+  FlatOutput<S> at;
+  const auto rate = l.adaptation_rate(hover, at, l.state());
+  // e2 = 0 -> only leakage: -0.3 * 0.2 * (1.5 - 1).
+  EXPECT_NEAR(rate[0], -S(0.3) * S(0.2) * S(0.5), Tol<S>::kTight);
+}
+
+// Every scalar field of the measured state and the reference, set to NaN, +Inf, -Inf and a huge
+// value, in turn; and dt = 0, negative, NaN, Inf.
+TYPED_TEST(AdaptiveBackstepping, BadInputGivesHoverWithFrozenEstimates) {
+  using S = TypeParam;
+  for (ThrustLaw law : {ThrustLaw::kVector, ThrustLaw::kPaperEq40}) {
+    AdaptiveBacksteppingConfig<S> cfg;
+    cfg.thrust_law = law;
+    AdaptiveBacksteppingController<S> c(cfg);
+    const State<S> good = perturbed_state<S>();
+    const FlatOutput<S> ref = moving_reference<S>();
+    auto est = c.estimates();
+    est.thrust = S(1.3);
+    c.reset(est, good, ref);
+    const auto frozen = c.state().to_vector();
+    const S bad_values[4] = {std::numeric_limits<S>::quiet_NaN(),
+                             std::numeric_limits<S>::infinity(),
+                             -std::numeric_limits<S>::infinity(), S(1e30)};
+    auto check = [&](const StepResult<S>& r, const char* what, int i) {
+      EXPECT_EQ(r.report.status, StepStatus::kInvalidInput) << what << i;
+      EXPECT_TRUE(r.report.has(StatusFlag::kAdaptationFrozen));
+      EXPECT_NEAR(r.command.thrust, S(1.3) * S(9.8), S(1e-4)) << what << i;
+      EXPECT_EQ(r.command.torque, Vector3<S>::Zero());
+      EXPECT_EQ(c.state().to_vector(), frozen) << what << i;
+    };
+    for (S bad : bad_values) {
+      for (int i = 0; i < 12; ++i) {
+        State<S> s = good;
+        Vector3<S>* fields[4] = {&s.position, &s.velocity, &s.euler, &s.euler_rate};
+        (*fields[i / 3])[i % 3] = bad;
+        const auto r = c.step(s, ref, S(1e-3));
+        check(r, "measured field ", i);
+        EXPECT_TRUE(r.report.has(StatusFlag::kNonFiniteInput));
+        EXPECT_EQ(c.adaptation_rate(s, ref, c.state()).cwiseAbs().maxCoeff(), S(0));
+      }
+      for (int i = 0; i < 18; ++i) {
+        FlatOutput<S> r = ref;
+        Vector3<S>* fields[5] = {&r.position, &r.velocity, &r.acceleration, &r.jerk, &r.snap};
+        if (i < 15) {
+          (*fields[i / 3])[i % 3] = bad;
+        } else {
+          S* yaw[3] = {&r.yaw, &r.yaw_rate, &r.yaw_acceleration};
+          *yaw[i - 15] = bad;
+        }
+        check(c.step(good, r, S(1e-3)), "reference field ", i);
+      }
+    }
+    const S bad_dt[4] = {S(0), S(-1e-3), std::numeric_limits<S>::quiet_NaN(),
+                         std::numeric_limits<S>::infinity()};
+    for (int i = 0; i < 4; ++i) {
+      const auto r = c.step(good, ref, bad_dt[i]);
+      check(r, "dt ", i);
+      EXPECT_TRUE(r.report.has(StatusFlag::kInvalidTimeStep));
+    }
+    // A corrupted internal state (e.g. from a solver) is rejected by the pure core too.
+    auto broken = c.state();
+    broken.filter[1] = std::numeric_limits<S>::quiet_NaN();
+    const auto r = c.compute(good, ref, broken);
+    EXPECT_EQ(r.report.status, StepStatus::kInvalidInput);
+    EXPECT_TRUE(r.command.all_finite());
+    // And valid input afterwards works again.
+    EXPECT_NE(c.step(good, ref, S(1e-3)).report.status, StepStatus::kInvalidInput);
+  }
+}
+
+TYPED_TEST(AdaptiveBackstepping, NoHeapAllocationInRealTimeMethods) {
+  using S = TypeParam;
+  for (ThrustLaw law : {ThrustLaw::kVector, ThrustLaw::kPaperEq40}) {
+    for (AttitudeReference att :
+         {AttitudeReference::kCommandFiltered, AttitudeReference::kFeedForward}) {
+      AdaptiveBacksteppingConfig<S> cfg = AdaptiveBacksteppingConfig<S>::paper_simulation();
+      cfg.thrust_law = law;
+      cfg.attitude_reference = att;
+      cfg.projection = ProjectionKind::kSmooth;
+      AdaptiveBacksteppingController<S> c(cfg);
+      const State<S> s = perturbed_state<S>();
+      const FlatOutput<S> ref = moving_reference<S>();
+      State<S> nan_state = s;
+      nan_state.velocity[0] = std::numeric_limits<S>::quiet_NaN();
+      S sink = S(0);
+      const long news_before = g_news.load();
+      const int eigen_allocs = quadctl_test::eigen_allocations_during([&] {
+        for (int k = 0; k < 50; ++k) {
+          sink += c.compute(s, ref, c.state()).command.thrust;
+          sink += c.adaptation_rate(s, ref, c.state())[0];
+          sink += c.step(s, ref, S(1e-3) * S(1 + k % 3)).command.torque[0];
+          sink += c.step(nan_state, ref, S(1e-3)).command.thrust;
+          sink += c.step(s, ref, S(0)).command.thrust;
+        }
+      });
+      EXPECT_EQ(eigen_allocs, 0);
+      EXPECT_EQ(g_news.load() - news_before, 0);
+      EXPECT_TRUE(std::isfinite(sink));
+    }
+  }
+}
+
+TEST(AdaptiveBacksteppingConfig, PresetsHoldThePapersNumbers) {
+  const auto sim = AdaptiveBacksteppingConfig<double>::paper_simulation();
+  EXPECT_EQ(sim.gains.k1, Vector3d(6.10, 6.37, 5.00));
+  EXPECT_EQ(sim.gains.k2, Vector3d(0.90, 0.63, 2.00));
+  EXPECT_EQ(sim.gains.angle, Vector3d(25, 25, 6));
+  EXPECT_EQ(sim.gains.rate, Vector3d(10, 10, 2));
+  EXPECT_EQ(sim.adaptation[Coefficient::kThrust].rate, 1.5);
+  EXPECT_EQ(sim.adaptation[Coefficient::kTorqueY].rate, 1.0);
+  EXPECT_EQ(sim.adaptation[Coefficient::kCouplingZ].rate, 1.0);
+  const auto exp = AdaptiveBacksteppingConfig<double>::paper_experiment();
+  EXPECT_EQ(exp.gains.k1, Vector3d(0.9, 1.6, 2.0));
+  EXPECT_EQ(exp.gains.k2, Vector3d(6.1, 5.4, 5.0));
+  EXPECT_EQ(exp.adaptation[Coefficient::kTorqueX].rate, 0.0);
+  const auto robust = AdaptiveBacksteppingConfig<double>::robust();
+  EXPECT_EQ(robust.gains.k1, Vector3d(6.10, 6.37, 6.0));
+  EXPECT_EQ(robust.gains.k2, Vector3d(0.90, 0.63, 5.0));
+  EXPECT_EQ(robust.adaptation[Coefficient::kThrust].rate, 0.3);
+  EXPECT_EQ(robust.adaptation[Coefficient::kTorqueX].rate, 0.0);
+  EXPECT_TRUE(robust.check().ok());
+  EXPECT_TRUE(sim.check().ok());
+  EXPECT_TRUE(exp.check().ok());
+}
+
+TEST(AdaptiveBacksteppingConfig, ValidationNamesFieldValueAndExpectation) {
+  AdaptiveBacksteppingConfig<double> cfg;
+  cfg.gains.k2[0] = -0.5;
+  EXPECT_EQ(cfg.check().message(), "field `gains.k2.x`: expected a finite value > 0, got -0.5");
+  cfg = {};
+  cfg.filter.damping = 0.0;
+  EXPECT_EQ(cfg.check().message(), "field `filter.damping`: expected a finite value > 0, got 0");
+  cfg = {};
+  cfg.max_thrust = 5.0;
+  EXPECT_THROW(AdaptiveBacksteppingController<double>{cfg}, InvalidArgument);
+  cfg = {};
+  cfg.mass_upper_factor = 0.9;
+  EXPECT_FALSE(cfg.check().ok());
+  cfg = {};
+  cfg.adaptation[Coefficient::kTorqueZ].rate = -1.0;
+  EXPECT_EQ(cfg.check().message(),
+            "field `adaptation.torque_z.rate`: expected a finite value >= 0, got -1");
+}
+
+TEST(AdaptiveBacksteppingController, ResetClampsAndStatePacksRoundTrip) {
+  AdaptiveBacksteppingController<double> c;
+  CoefficientEstimates<double> e;
+  e.thrust = 5.0;  // above 2 x nominal
+  e.torque = Vector3d(1e-4, 3e-3, 5e-3);
+  c.reset(e);
+  EXPECT_DOUBLE_EQ(c.mass_estimate(), 2.0);
+  EXPECT_DOUBLE_EQ(c.inertia_estimate()[0], 1.6e-3);
+  auto s = c.state();
+  s.filter = Vector4d(0.1, 0.2, 0.3, 0.4);
+  c.set_state(AdaptiveBacksteppingController<double>::InternalState::from_vector(s.to_vector()));
+  EXPECT_EQ(c.state().to_vector(), s.to_vector());
+  static_assert(AdaptiveBacksteppingController<double>::kStateSize == 11, "packing size");
+}
+
+}  // namespace
+}  // namespace quadctl
