@@ -65,6 +65,15 @@ TEST(PickupScenario, RobustPresetSampled) {
   EXPECT_LE(m.mass_settle, 1.0);
 }
 
+TEST(PickupScenario, HighMarginPresetSampled) {
+  const Metrics m = run_preset(Config::high_margin(), false);
+  print("high_margin sampled 1ms", m);
+  EXPECT_TRUE(m.finite);
+  EXPECT_LE(m.rms_pre, 1e-3);
+  EXPECT_LE(m.max_post, 0.03);
+  EXPECT_LE(m.mass_settle, 1.0);
+}
+
 TEST(PickupScenario, PaperSimulationPresetContinuous) {
   const Metrics m = run_preset(Config::paper_simulation(), true);
   print("paper_simulation continuous", m);

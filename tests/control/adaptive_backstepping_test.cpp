@@ -257,7 +257,7 @@ TYPED_TEST(AdaptiveBackstepping, DeadZoneAndLeakage) {
   s.velocity[2] = S(0.1);  // outside: scaled by 1 - 0.05/0.1
   const auto r = c.compute(s, ref, c.state());
   EXPECT_NEAR(c.adaptation_rate(s, ref, c.state())[0],
-              -S(0.3) * S(0.5) * r.diagnostics.nominal.thrust * r.diagnostics.e2_dot_thrust_axis,
+              -S(0.6) * S(0.5) * r.diagnostics.nominal.thrust * r.diagnostics.e2_dot_thrust_axis,
               Tol<S>::kTight * S(10));
   // Leakage: zero errors, estimate off nominal -> pulled back at gamma * sigma.
   AdaptiveBacksteppingConfig<S> leaky;
@@ -269,8 +269,8 @@ TYPED_TEST(AdaptiveBackstepping, DeadZoneAndLeakage) {
   State<S> hover;
   FlatOutput<S> at;
   const auto rate = l.adaptation_rate(hover, at, l.state());
-  // e2 = 0 -> only leakage: -0.3 * 0.2 * (1.5 - 1).
-  EXPECT_NEAR(rate[0], -S(0.3) * S(0.2) * S(0.5), Tol<S>::kTight);
+  // e2 = 0 -> only leakage: -0.6 * 0.2 * (1.5 - 1).
+  EXPECT_NEAR(rate[0], -S(0.6) * S(0.2) * S(0.5), Tol<S>::kTight);
 }
 
 // Every scalar field of the measured state and the reference, set to NaN, +Inf, -Inf and a huge
@@ -384,8 +384,13 @@ TEST(AdaptiveBacksteppingConfig, PresetsHoldThePapersNumbers) {
   EXPECT_EQ(exp.adaptation[Coefficient::kTorqueX].rate, 0.0);
   const auto robust = AdaptiveBacksteppingConfig<double>::robust();
   EXPECT_EQ(robust.gains.k1, Vector3d(6.10, 6.37, 6.0));
-  EXPECT_EQ(robust.gains.k2, Vector3d(0.90, 0.63, 5.0));
-  EXPECT_EQ(robust.adaptation[Coefficient::kThrust].rate, 0.3);
+  EXPECT_EQ(robust.gains.k2, Vector3d(0.90, 0.63, 10.0));
+  EXPECT_EQ(robust.adaptation[Coefficient::kThrust].rate, 0.6);
+  const auto margin = AdaptiveBacksteppingConfig<double>::high_margin();
+  EXPECT_EQ(margin.gains.k1, Vector3d(6.10, 6.37, 6.0));
+  EXPECT_EQ(margin.gains.k2, Vector3d(0.90, 0.63, 5.0));
+  EXPECT_EQ(margin.adaptation[Coefficient::kThrust].rate, 0.3);
+  EXPECT_EQ(margin.adaptation[Coefficient::kTorqueX].rate, 0.0);
   EXPECT_EQ(robust.adaptation[Coefficient::kTorqueX].rate, 0.0);
   EXPECT_TRUE(robust.check().ok());
   EXPECT_TRUE(sim.check().ok());

@@ -116,7 +116,8 @@ struct Scenario {
   Noise noise{};
   unsigned seed = 12345;
   RigidBodyState<double> initial{};
-  bool record = false;  ///< keep a per-sample log
+  bool record = false;      ///< keep a per-sample log
+  double tail_start = 5.0;  ///< Metrics::max_tail covers [tail_start, end]
 };
 
 struct LogSample {
@@ -127,10 +128,11 @@ struct LogSample {
 };
 
 struct Metrics {
-  double rms_pre = 0;                                            ///< RMS |e1| over [2, pickup)
-  double max_post = 0;                                           ///< max |e1| over [pickup, end]
-  double max_all = 0;                                            ///< max |e1| over [2, end]
-  double final_error = 0;                                        ///< |e1| at the end
+  double rms_pre = 0;      ///< RMS |e1| over [2, pickup)
+  double max_post = 0;     ///< max |e1| over [pickup, end]
+  double max_all = 0;      ///< max |e1| over [2, end]
+  double final_error = 0;  ///< |e1| at the end
+  double max_tail = 0;     ///< max |e1| over [tail_start, end]
   double mass_settle = std::numeric_limits<double>::infinity();  ///< after pick-up, 5 % band
   double z_error_end = 0;                                        ///< mean z error over the last 5 s
   double max_thrust_per_motor = 0, min_thrust_per_motor = 1e9;
@@ -193,6 +195,7 @@ class Accumulator {
       }
     }
     if (after_pickup) m_.max_post = std::max(m_.max_post, n);
+    if (t >= sc_.tail_start) m_.max_tail = std::max(m_.max_tail, n);
     if (t >= sc_.duration - 5.0) {
       z_sum_ += e[2];
       ++z_count_;

@@ -20,10 +20,10 @@ namespace quadctl {
 /// (robust()); paper_simulation() and paper_experiment() reproduce the paper's gains.
 template <typename Scalar>
 struct AdaptiveBacksteppingConfig {
-  /// Section 4 gains except k1_z = 6.0, k2_z = 5.0 (robust preset, docs/theory.md "Hover
-  /// analysis": moves the vertical stiffness from the mass-adaptation loop into the PD part).
+  /// Robust preset: Section 4 gains except k1_z = 6.0, k2_z = 10.0 (docs/theory.md "Hover
+  /// analysis": the vertical stiffness moves from the mass-adaptation loop into the PD part).
   BacksteppingGains<Scalar> gains = robust_gains();
-  /// Robust preset: mass adaptation gamma_m = 0.3 with a little leakage; inertia and coupling
+  /// Robust preset: mass adaptation gamma_m = 0.6 with a little leakage; inertia and coupling
   /// adaptation off (sensor noise walks them to their bounds, docs/theory.md).
   AdaptationGains<Scalar> adaptation = robust_adaptation();
   ThrustLaw thrust_law = ThrustLaw::kVector;
@@ -48,21 +48,35 @@ struct AdaptiveBacksteppingConfig {
   Scalar max_tilt = Scalar(1.0);     ///< [rad] tilt flag threshold (~57 deg)
   Scalar eq40_guard = Scalar(1e-3);  ///< [m/s] |e2'Rf| guard of kPaperEq40
 
+  /// Vertical loop at hover (docs/hover_analysis.py): poles -5.8 and 7.7 rad/s at damping 0.66,
+  /// delay margin 68 ms on position/velocity (Section 4: 12 rad/s at damping 0.08, 15.6 ms).
   static BacksteppingGains<Scalar> robust_gains() noexcept {
     BacksteppingGains<Scalar> g;
     g.k1[2] = Scalar(6.0);
-    g.k2[2] = Scalar(5.0);
+    g.k2[2] = Scalar(10.0);
     return g;
   }
   static AdaptationGains<Scalar> robust_adaptation() noexcept {
     AdaptationGains<Scalar> a;
-    a.set_rates(Scalar(0.3), Scalar(0), Scalar(0));
+    a.set_rates(Scalar(0.6), Scalar(0), Scalar(0));
+    // Leakage toward the nominal mass: costs a steady z error of sigma * (m - m_nom) / (g k1)
+    // (0.07 mm for a 0.2 kg payload), keeps the estimate from integrating noise for ever.
     a[Coefficient::kThrust].leakage = Scalar(0.02);
     return a;
   }
 
   /// The robust default preset (same as a default-constructed config).
   static AdaptiveBacksteppingConfig robust() noexcept { return AdaptiveBacksteppingConfig{}; }
+
+  /// The feasibility study's preset: Section 4 gains except k1_z = 6, k2_z = 5, gamma_m = 0.3,
+  /// inertia adaptation off. Largest delay margin (96 ms; poles -5.8 and 5.5 rad/s at damping
+  /// 0.48) and the least thrust noise, at twice the default's altitude dip after a pick-up.
+  static AdaptiveBacksteppingConfig high_margin() noexcept {
+    AdaptiveBacksteppingConfig c;
+    c.gains.k2[2] = Scalar(5.0);
+    c.adaptation[Coefficient::kThrust].rate = Scalar(0.3);
+    return c;
+  }
 
   /// Section 4 of the paper: k1 = diag(6.10, 6.37, 5.00), k2 = diag(0.90, 0.63, 2.00), k3 = 25,
   /// k4 = 10, k5 = 25, k6 = 10, k7 = 6, k8 = 2, gamma_m = 1.5, all other gammas 1. No leakage, no
