@@ -22,8 +22,7 @@ constexpr double kTrackLimit = 0.1;  // [m]
 
 Metrics run_with_delay(const Config& cfg, int delay_ms) {
   Scenario sc;
-  static const PaperWaypointReference reference;
-  sc.reference = [](double t) { return reference(t); };
+  sc.reference = paper_reference_at;
   sc.delay = delay_ms * 1e-3;
   quadctl::RigidBodyParams<double> p;
   p.mass = 0.8;

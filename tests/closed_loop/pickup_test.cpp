@@ -22,8 +22,7 @@ quadctl::CoefficientEstimates<double> scenario_initial_estimates() {
 
 Scenario paper_scenario() {
   Scenario sc;
-  static const PaperWaypointReference reference;
-  sc.reference = [](double t) { return reference(t); };
+  sc.reference = paper_reference_at;
   return sc;
 }
 

@@ -23,8 +23,7 @@ quadctl::CoefficientEstimates<double> initial_estimates() {
 
 Metrics run(const Config& cfg, const RigidBodyState<double>& start, double duration = 35.0) {
   Scenario sc;
-  static const PaperWaypointReference reference;
-  sc.reference = [](double t) { return reference(t); };
+  sc.reference = paper_reference_at;
   sc.initial = start;
   sc.duration = duration;
   Controller c(cfg);

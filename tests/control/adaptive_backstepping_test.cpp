@@ -15,6 +15,9 @@ namespace {
 std::atomic<long> g_news{0};
 }  // namespace
 
+// Replacing operator new/delete with malloc/free is valid; GCC's inliner pairs the two and
+// flags the (intended) new/free combination.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 // Counting global operator new: catches std allocations that Eigen's guard cannot see.
 void* operator new(std::size_t n) {
   ++g_news;

@@ -1,0 +1,158 @@
+// Step time of the controllers (default, kPaperEq40, baseline) in float and double, and the cost
+// of one step's unavoidable transcendental calls (4 sincos + 2 asin). Each benchmark cycles
+// through 64 precomputed (measured, reference) pairs along a circle so nothing is constant-folded.
+// Counter "allocs" = heap allocations per step (a counting operator new; Eigen allocates through
+// malloc only for dynamic sizes, which the controllers do not use).
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include "quadctl/control.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// Replacing operator new/delete with malloc/free is valid; GCC's inliner pairs the two and
+// flags the (intended) new/free combination.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace {
+
+constexpr int kSamples = 64;
+
+template <typename Scalar>
+struct Inputs {
+  std::array<quadctl::State<Scalar>, kSamples> measured;
+  std::array<quadctl::FlatOutput<Scalar>, kSamples> reference;
+  Inputs() {
+    for (int i = 0; i < kSamples; ++i) {
+      const double t = 0.05 * i, w = 0.5;
+      quadctl::FlatOutput<double> r;
+      r.position = {std::cos(w * t), std::sin(w * t), 1.0};
+      r.velocity = {-w * std::sin(w * t), w * std::cos(w * t), 0.0};
+      r.acceleration = {-w * w * std::cos(w * t), -w * w * std::sin(w * t), 0.0};
+      r.jerk = {w * w * w * std::sin(w * t), -w * w * w * std::cos(w * t), 0.0};
+      r.snap = {w * w * w * w * std::cos(w * t), w * w * w * w * std::sin(w * t), 0.0};
+      r.yaw = 0.1 * t;
+      r.yaw_rate = 0.1;
+      quadctl::State<double> s;
+      s.position = r.position + Eigen::Vector3d(0.01 * std::sin(3 * t), -0.01, 0.005);
+      s.velocity = r.velocity + Eigen::Vector3d(0.02, 0.01 * std::cos(2 * t), -0.01);
+      s.euler = {0.02 * std::sin(t), -0.03 * std::cos(t), 0.1 * t + 0.01};
+      s.euler_rate = {0.1 * std::cos(t), 0.05, 0.1};
+      reference[i].position = r.position.cast<Scalar>();
+      reference[i].velocity = r.velocity.cast<Scalar>();
+      reference[i].acceleration = r.acceleration.cast<Scalar>();
+      reference[i].jerk = r.jerk.cast<Scalar>();
+      reference[i].snap = r.snap.cast<Scalar>();
+      reference[i].yaw = Scalar(r.yaw);
+      reference[i].yaw_rate = Scalar(r.yaw_rate);
+      measured[i].position = s.position.cast<Scalar>();
+      measured[i].velocity = s.velocity.cast<Scalar>();
+      measured[i].euler = s.euler.cast<Scalar>();
+      measured[i].euler_rate = s.euler_rate.cast<Scalar>();
+    }
+  }
+};
+
+template <typename Scalar>
+void report_allocations(benchmark::State& state, long before) {
+  state.counters["allocs"] =
+      benchmark::Counter(double(g_allocations.load() - before), benchmark::Counter::kAvgIterations);
+}
+
+template <typename Scalar>
+void run_adaptive(benchmark::State& state, quadctl::AdaptiveBacksteppingConfig<Scalar> cfg) {
+  const Inputs<Scalar> in;
+  quadctl::AdaptiveBacksteppingController<Scalar> c(cfg);
+  c.reset(c.estimates(), in.measured[0], in.reference[0]);
+  int i = 0;
+  const long before = g_allocations.load();
+  for (auto _ : state) {
+    auto r = c.step(in.measured[i], in.reference[i], Scalar(1e-3));
+    benchmark::DoNotOptimize(r.command);
+    i = (i + 1) & (kSamples - 1);
+  }
+  report_allocations<Scalar>(state, before);
+}
+
+template <typename Scalar>
+void BM_DefaultStep(benchmark::State& state) {
+  run_adaptive<Scalar>(state, quadctl::AdaptiveBacksteppingConfig<Scalar>{});
+}
+
+template <typename Scalar>
+void BM_PaperEq40Step(benchmark::State& state) {
+  auto cfg = quadctl::AdaptiveBacksteppingConfig<Scalar>::paper_simulation();
+  cfg.thrust_law = quadctl::ThrustLaw::kPaperEq40;
+  cfg.attitude_reference = quadctl::AttitudeReference::kFeedForward;
+  run_adaptive<Scalar>(state, cfg);
+}
+
+template <typename Scalar>
+void BM_PaperEq40FilteredStep(benchmark::State& state) {
+  auto cfg = quadctl::AdaptiveBacksteppingConfig<Scalar>::paper_simulation();
+  cfg.thrust_law = quadctl::ThrustLaw::kPaperEq40;
+  run_adaptive<Scalar>(state, cfg);
+}
+
+template <typename Scalar>
+void BM_BaselineStep(benchmark::State& state) {
+  const Inputs<Scalar> in;
+  const quadctl::BaselineController<Scalar> c;
+  int i = 0;
+  const long before = g_allocations.load();
+  for (auto _ : state) {
+    auto r = c.step(in.measured[i], in.reference[i], Scalar(1e-3));
+    benchmark::DoNotOptimize(r.command);
+    i = (i + 1) & (kSamples - 1);
+  }
+  report_allocations<Scalar>(state, before);
+}
+
+// The step's irreducible transcendentals: sin/cos of the three measured angles and of psi_d
+// (4 sincos) and the two asin of eqs (61)-(62).
+template <typename Scalar>
+void BM_Transcendentals(benchmark::State& state) {
+  const Inputs<Scalar> in;
+  int i = 0;
+  for (auto _ : state) {
+    const auto& s = in.measured[i];
+    Scalar acc = Scalar(0);
+    for (int k = 0; k < 3; ++k)
+      acc += std::sin(s.euler[k]) + std::cos(s.euler[k]);
+    acc += std::sin(in.reference[i].yaw) + std::cos(in.reference[i].yaw);
+    acc += std::asin(s.euler_rate[0] * Scalar(0.5)) + std::asin(s.euler[1]);
+    benchmark::DoNotOptimize(acc);
+    i = (i + 1) & (kSamples - 1);
+  }
+}
+
+}  // namespace
+
+BENCHMARK_TEMPLATE(BM_DefaultStep, double);
+BENCHMARK_TEMPLATE(BM_DefaultStep, float);
+BENCHMARK_TEMPLATE(BM_PaperEq40Step, double);
+BENCHMARK_TEMPLATE(BM_PaperEq40Step, float);
+BENCHMARK_TEMPLATE(BM_PaperEq40FilteredStep, double);
+BENCHMARK_TEMPLATE(BM_PaperEq40FilteredStep, float);
+BENCHMARK_TEMPLATE(BM_BaselineStep, double);
+BENCHMARK_TEMPLATE(BM_BaselineStep, float);
+BENCHMARK_TEMPLATE(BM_Transcendentals, double);
+BENCHMARK_TEMPLATE(BM_Transcendentals, float);
