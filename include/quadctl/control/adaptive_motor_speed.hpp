@@ -1,0 +1,437 @@
+// Section 3.3's adaptive backstepping controller with motor-speed input: the thrust coefficient
+// kF, the moment coefficient kM and the arm length d are unknown together with the mass and the
+// inertia. Eqs (49)-(60) with the corrections of paper-notes (errata for (50), (51), (58), (59),
+// (49)-(52) "the analogue of F = mhat Fbar"); derivation in docs/theory.md, "Motor-speed input
+// (Section 3.3)".
+//
+// The estimated input coefficients of eqs (49), (56) are
+//   m_F = m/kF,  I_xw = Ix/(d kF),  I_yw = Iy/(d kF),  I_zw = Iz/kM   (and rho),
+// and the motor commands are, by (49), (53)-(55) with the errata,
+//   sum w_i^2 = mhat_F Fbar,  w2^2 - w4^2 = Ihat_xw taubar_x,  w3^2 - w1^2 = Ihat_yw taubar_y,
+//   -w1^2 + w2^2 - w3^2 + w4^2 = Ihat_zw taubar_z,
+// mapped to the four squared speeds by (60). Fbar, taubar and the adaptive laws are exactly those
+// of the torque-input controller (backstepping_laws.hpp): the position and attitude error dynamics
+// (50), (57) have the same form with c = m_F, I_xw, ... in place of m, Ix, ...
+//
+// Scaling. m_F ~ 8e6 and I_xw ~ 5e4 in the paper's units, so with the literal gamma = 1 nothing
+// adapts. Internally every estimate is held in *nominal-rotor units*, c_hat * s with
+// s = (kF, d kF, d kF, kM, 1, 1, 1) of the nominal rotor: an "effective mass" m kF_nom/kF and
+// "effective inertias" Ix (d kF)_nom/(d kF), Iz kM_nom/kM. That is the same as scaling the gains
+// by 1/s (gamma_mF = gamma_m/kF_nom, gamma_xw = gamma_x/(d kF)_nom, gamma_zw = gamma_z/kM_nom),
+// so the same gain numbers mean the same relative adaptation speed as in the torque controller,
+// and with exact nominal coefficients both controllers are the same controller.
+//
+// Saturation. Squared speeds are allocated with allocate_saturated() (model/motor_mixer.hpp;
+// roll/pitch before thrust before yaw). The allocation runs on the nominal-rotor wrench
+// (c_hat s) .* (Fbar, taubar): the allocator's collective/differential split divides by the same
+// s, so the squared speeds are exactly (60) of the paper's coefficients whatever the nominal
+// values, and only the speed limits (which are known) decide what is feasible. When the allocator
+// changes a channel's input, that channel's adaptation is held for the step
+// (SaturationAdaptation::kHoldSaturatedChannels): the tracking error then measures the input
+// deficit, not a parameter error, and any law driven by it winds up (docs/theory.md).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "quadctl/control/adaptive_backstepping.hpp"
+#include "quadctl/control/backstepping_laws.hpp"
+#include "quadctl/control/types.hpp"
+#include "quadctl/core/error.hpp"
+#include "quadctl/model/motor_mixer.hpp"
+#include "quadctl/model/params.hpp"
+#include "quadctl/model/state.hpp"
+#include "quadctl/trajectory/flat_output.hpp"
+
+namespace quadctl {
+
+/// What the adaptive laws do while the motor output saturates.
+enum class SaturationAdaptation : std::uint8_t {
+  /// Default. Channels whose input the allocator changed are held for the step: thrust when the
+  /// collective moved, Ix/Iy and rho_phi/rho_theta when roll/pitch torque was reduced, Iz and
+  /// rho_psi when yaw torque was reduced.
+  kHoldSaturatedChannels = 0,
+  /// The plain laws keep running on the requested (not the achieved) input. For comparison: the
+  /// estimates wind up to their bounds during a long saturation.
+  kIgnore = 1,
+};
+
+/// Scale s of the nominal-rotor units: (kF, d kF, d kF, kM, 1, 1, 1), Coefficient order.
+template <typename Scalar>
+inline Vector7<Scalar> motor_speed_scale(const RotorParams<Scalar>& rotor) noexcept {
+  const Scalar dkf = rotor.arm_length * rotor.thrust_coefficient;
+  Vector7<Scalar> s;
+  s << rotor.thrust_coefficient, dkf, dkf, rotor.moment_coefficient, Scalar(1), Scalar(1),
+      Scalar(1);
+  return s;
+}
+
+/// The Section 3.3 coefficients of a vehicle, eqs (49), (56): m/kF, Ix/(d kF), Iy/(d kF), Iz/kM
+/// and rho (units rpm^2 s^2/m and rpm^2 s^2).
+template <typename Scalar>
+inline CoefficientEstimates<Scalar> motor_speed_coefficients(
+    const RigidBodyParams<Scalar>& body, const RotorParams<Scalar>& rotor) noexcept {
+  const Vector7<Scalar> physical = CoefficientEstimates<Scalar>::from_params(body).to_vector();
+  return CoefficientEstimates<Scalar>::from_vector(
+      physical.cwiseQuotient(motor_speed_scale(rotor)));
+}
+
+/// Inverse of motor_speed_coefficients(): (m, I, rho) the coefficients imply for a given rotor,
+/// e.g. m = m_F kF. With the true rotor this is what a log compares with the true mass.
+template <typename Scalar>
+inline CoefficientEstimates<Scalar> physical_from_motor_speed(
+    const CoefficientEstimates<Scalar>& coefficients, const RotorParams<Scalar>& rotor) noexcept {
+  return CoefficientEstimates<Scalar>::from_vector(
+      coefficients.to_vector().cwiseProduct(motor_speed_scale(rotor)));
+}
+
+/// Configuration of AdaptiveMotorSpeedController.
+template <typename Scalar>
+struct AdaptiveMotorSpeedConfig {
+  /// Everything shared with the torque-input controller: gains, adaptation gains (in the torque
+  /// controller's units, see the header comment), formulations, command filter, nominal body,
+  /// mass/inertia bound factors, projection, guards. base.min_thrust and base.max_thrust are not
+  /// used: the motor speed limits of `rotor` bound the output.
+  AdaptiveBacksteppingConfig<Scalar> base{};
+  /// Nominal rotor: the kF, kM, d the controller starts from (initial estimates, leakage targets
+  /// and bound centres), and the real speed limits [min_speed, max_speed] (known from the ESCs).
+  RotorParams<Scalar> rotor{};
+  /// Bounds on the true input gains kF, d kF, kM as factors of their nominal values: the
+  /// estimates' bounds are base's mass/inertia factors divided by these ([0.25, 4] x nominal with
+  /// the defaults).
+  Scalar gain_lower_factor = Scalar(0.5);
+  Scalar gain_upper_factor = Scalar(2.0);
+  SaturationAdaptation saturation_adaptation = SaturationAdaptation::kHoldSaturatedChannels;
+
+  /// The torque controller's robust preset (robust gains, mass adaptation 0.3 with leakage,
+  /// inertia and coupling adaptation off) on the given nominal rotor.
+  static AdaptiveMotorSpeedConfig robust(const RotorParams<Scalar>& rotor = {}) noexcept {
+    return with_base(AdaptiveBacksteppingConfig<Scalar>::robust(), rotor);
+  }
+  /// Section 4 gains, gamma_m = 1.5, every other gamma 1 (all seven laws on).
+  static AdaptiveMotorSpeedConfig paper_simulation(const RotorParams<Scalar>& rotor = {}) noexcept {
+    return with_base(AdaptiveBacksteppingConfig<Scalar>::paper_simulation(), rotor);
+  }
+  /// Section 5 position gains, mass adaptation only.
+  static AdaptiveMotorSpeedConfig paper_experiment(const RotorParams<Scalar>& rotor = {}) noexcept {
+    return with_base(AdaptiveBacksteppingConfig<Scalar>::paper_experiment(), rotor);
+  }
+  static AdaptiveMotorSpeedConfig with_base(const AdaptiveBacksteppingConfig<Scalar>& base_config,
+                                            const RotorParams<Scalar>& rotor) noexcept {
+    AdaptiveMotorSpeedConfig c;
+    c.base = base_config;
+    c.rotor = rotor;
+    return c;
+  }
+
+  /// Settings of the shared laws in nominal-rotor units: the torque controller's, with the
+  /// mass/inertia bounds widened by the gain uncertainty (true value m kF_nom/kF etc.).
+  BacksteppingLawSettings<Scalar> law_settings() const noexcept {
+    BacksteppingLawSettings<Scalar> s = base.law_settings();
+    for (int i = 0; i < 4; ++i) {
+      s.bounds.lower[i] /= gain_upper_factor;
+      s.bounds.upper[i] /= gain_lower_factor;
+    }
+    return s;
+  }
+
+  /// Non-throwing validation: empty when the configuration is usable.
+  ValidationError check() const noexcept {
+    AdaptiveBacksteppingConfig<Scalar> b = base;
+    // The thrust limits are unused here; keep them from failing the shared check.
+    b.min_thrust = Scalar(0);
+    b.max_thrust = Scalar(2) * b.nominal.mass * b.nominal.gravity + Scalar(1);
+    if (auto e = b.check()) return e.within("base");
+    if (auto e = rotor.check()) return e.within("rotor");
+    if (!(gain_lower_factor > Scalar(0) && gain_lower_factor <= Scalar(1))) {
+      return ValidationError::make("gain_lower_factor", double(gain_lower_factor),
+                                   "a value in (0, 1]");
+    }
+    if (!(gain_upper_factor >= Scalar(1)) || !std::isfinite(gain_upper_factor)) {
+      return ValidationError::make("gain_upper_factor", double(gain_upper_factor),
+                                   "a finite value >= 1");
+    }
+    const Scalar max_thrust =
+        Scalar(4) * rotor.thrust_coefficient * rotor.max_speed * rotor.max_speed;
+    if (!(max_thrust > base.nominal.mass * base.nominal.gravity)) {
+      return ValidationError::make(
+          "rotor.max_speed", double(rotor.max_speed),
+          "a speed whose nominal thrust 4 kF max_speed^2 exceeds the nominal weight");
+    }
+    return law_settings().check();
+  }
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const {
+    throw_if_invalid(check());
+  }
+#endif
+};
+
+/// The four motor commands.
+template <typename Scalar>
+struct MotorSpeedCommand {
+  Vector4<Scalar> speeds = Vector4<Scalar>::Zero();          ///< [rpm], in [min, max]
+  Vector4<Scalar> squared_speeds = Vector4<Scalar>::Zero();  ///< [rpm^2], in [min^2, max^2]
+};
+
+/// Motor-side diagnostics of one evaluation.
+template <typename Scalar>
+struct MotorSpeedDiagnostics {
+  /// Eq (60) before saturation [rpm^2] (entries may be negative or above max^2).
+  Vector4<Scalar> requested_squared_speeds = Vector4<Scalar>::Zero();
+  /// (wbar, wbar_24, wbar_31, wbar_M) of eqs (49), (53)-(55) as requested [rpm^2]:
+  /// (mhat_F Fbar, Ihat_xw taubar_x, Ihat_yw taubar_y, Ihat_zw taubar_z).
+  Vector4<Scalar> speed_inputs = Vector4<Scalar>::Zero();
+  Scalar yaw_scale = Scalar(1);         ///< fraction of the yaw input kept by the allocator
+  Scalar roll_pitch_scale = Scalar(1);  ///< fraction of the roll/pitch input kept
+  /// Bit i set: estimate i (Coefficient order) was held this evaluation (saturation or invalid
+  /// input).
+  std::uint8_t held = 0;
+
+  bool is_held(Coefficient c) const noexcept {
+    return (held & (1U << static_cast<unsigned>(c))) != 0U;
+  }
+};
+
+/// Result of one motor-speed controller evaluation.
+template <typename Scalar>
+struct MotorSpeedStepResult {
+  MotorSpeedCommand<Scalar> command;
+  StepReport report;
+  BacksteppingDiagnostics<Scalar> diagnostics;
+  MotorSpeedDiagnostics<Scalar> motor;
+
+  /// Eq (14): the wrench these speeds produce on a rotor (the true one in a simulator).
+  Wrench<Scalar> wrench(const RotorParams<Scalar>& rotor) const noexcept {
+    return wrench_from_squared_speeds(command.squared_speeds, rotor);
+  }
+};
+
+/// Adaptive backstepping controller with motor-speed input (Section 3.3). Same shape as
+/// AdaptiveBacksteppingController: pure core compute() and adaptation_rate(), stateful step(),
+/// the same ControllerState packing (estimates in nominal-rotor units, command-filter states).
+/// Real-time methods are noexcept and allocation free.
+template <typename Scalar>
+class AdaptiveMotorSpeedController {
+ public:
+  using Config = AdaptiveMotorSpeedConfig<Scalar>;
+  /// Estimates in nominal-rotor units (c_hat .* motor_speed_scale(config.rotor)).
+  using InternalState = ControllerState<Scalar>;
+  static constexpr int kStateSize = InternalState::kStateSize;
+  using StateVector = typename InternalState::Vector;
+  using Result = MotorSpeedStepResult<Scalar>;
+
+  /// Builds the controller; throws InvalidArgument on an invalid config (with exceptions
+  /// disabled, check `config.check()` first).
+  explicit AdaptiveMotorSpeedController(const Config& config = Config{}) : config_(config) {
+#if QUADCTL_HAS_EXCEPTIONS
+    config.validate();
+#endif
+    laws_.configure(config.law_settings());
+    scale_ = motor_speed_scale(config.rotor);
+    reset();
+  }
+
+  const Config& config() const noexcept {
+    return config_;
+  }
+  const BacksteppingLaws<Scalar>& laws() const noexcept {
+    return laws_;
+  }
+
+  /// Paper-unit coefficients (m_F, I_xw, ...) -> internal nominal-rotor units.
+  CoefficientEstimates<Scalar> to_internal(const CoefficientEstimates<Scalar>& c) const noexcept {
+    return CoefficientEstimates<Scalar>::from_vector(c.to_vector().cwiseProduct(scale_));
+  }
+  /// Internal nominal-rotor units -> paper-unit coefficients.
+  CoefficientEstimates<Scalar> from_internal(const CoefficientEstimates<Scalar>& e) const noexcept {
+    return CoefficientEstimates<Scalar>::from_vector(e.to_vector().cwiseQuotient(scale_));
+  }
+
+  /// Estimates at the nominal vehicle and rotor, command filter at rest level.
+  void reset() noexcept {
+    state_.estimates =
+        laws_.clamped(CoefficientEstimates<Scalar>::from_params(config_.base.nominal));
+    state_.filter.setZero();
+  }
+  /// Given initial coefficients in paper units (e.g. motor_speed_coefficients(body, rotor)),
+  /// clamped into the bounds; command filter at rest level.
+  void reset(const CoefficientEstimates<Scalar>& coefficients) noexcept {
+    state_.estimates = laws_.clamped(to_internal(coefficients));
+    state_.filter.setZero();
+  }
+  /// Given initial coefficients, command filter at rest on the current roll/pitch command.
+  void reset(const CoefficientEstimates<Scalar>& coefficients, const State<Scalar>& measured,
+             const FlatOutput<Scalar>& reference) noexcept {
+    state_ = initial_state(coefficients, measured, reference);
+  }
+  /// Internal state with the filter at rest on the current command (also for continuous mode).
+  InternalState initial_state(const CoefficientEstimates<Scalar>& coefficients,
+                              const State<Scalar>& measured,
+                              const FlatOutput<Scalar>& reference) const noexcept {
+    InternalState s;
+    s.estimates = laws_.clamped(to_internal(coefficients));
+    s.filter.setZero();
+    s.filter = laws_.filter_at_rest(laws_.evaluate(measured, reference, s));
+    return s;
+  }
+
+  const InternalState& state() const noexcept {
+    return state_;
+  }
+  /// Replace the internal state (nominal-rotor units); estimates clamped.
+  void set_state(const InternalState& state) noexcept {
+    state_ = state;
+    state_.estimates = laws_.clamped(state.estimates);
+  }
+  /// Estimates in paper units: m_F = m/kF [rpm^2 s^2/m], I_xw, I_yw [rpm^2 s^2], I_zw, rho.
+  CoefficientEstimates<Scalar> coefficient_estimates() const noexcept {
+    return from_internal(state_.estimates);
+  }
+  /// The (m, I, rho) the estimates imply on a given rotor (m = m_F kF, Ix = I_xw d kF, ...).
+  CoefficientEstimates<Scalar> physical_estimates(const RotorParams<Scalar>& rotor) const noexcept {
+    return physical_from_motor_speed(coefficient_estimates(), rotor);
+  }
+
+  /// Pure core: the motor command for (measured, reference) at the given internal state.
+  Result compute(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+                 const InternalState& internal) const noexcept {
+    return map(laws_.evaluate(measured, reference, internal), internal);
+  }
+
+  /// Projected time derivative of the internal state for continuous-time simulation, with the
+  /// saturated channels held (zero rate). Zero where the inputs are rejected.
+  StateVector adaptation_rate(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+                              const InternalState& internal) const noexcept {
+    const LawEvaluation<Scalar> eval = laws_.evaluate(measured, reference, internal);
+    StateVector rate = laws_.state_rate(eval, internal);
+    const std::uint8_t held = map(eval, internal).motor.held;
+    for (int i = 0; i < kCoefficientCount; ++i) {
+      if ((held & (1U << unsigned(i))) != 0U) rate[i] = Scalar(0);
+    }
+    return rate;
+  }
+
+  /// Flight-loop step: command from the current state, then the state advanced over dt (held
+  /// channels keep their value). dt <= 0 or non-finite: kInvalidInput, hover command from the
+  /// current thrust estimate, state unchanged.
+  Result step(const State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+              Scalar dt) noexcept {
+    if (!(dt > Scalar(0)) || !(dt <= InputGuard<Scalar>::kMaxMagnitude)) {
+      Result r = hover(state_);
+      r.report.raise(StatusFlag::kInvalidTimeStep, StepStatus::kInvalidInput);
+      return r;
+    }
+    const LawEvaluation<Scalar> eval = laws_.evaluate(measured, reference, state_);
+    Result r = map(eval, state_);
+    InternalState next = laws_.advance(eval, state_, dt);
+    if (r.motor.held != 0U) {
+      Vector7<Scalar> v = next.estimates.to_vector();
+      const Vector7<Scalar> before = state_.estimates.to_vector();
+      for (int i = 0; i < kCoefficientCount; ++i) {
+        if ((r.motor.held & (1U << unsigned(i))) != 0U) v[i] = before[i];
+      }
+      next.estimates = CoefficientEstimates<Scalar>::from_vector(v);
+    }
+    state_ = next;
+    return r;
+  }
+
+ private:
+  static constexpr std::uint8_t kAllChannels = (1U << kCoefficientCount) - 1U;
+  static constexpr std::uint8_t bit(Coefficient c) noexcept {
+    return static_cast<std::uint8_t>(1U << static_cast<unsigned>(c));
+  }
+
+  // Safe command: every rotor at the hover speed of the current thrust estimate (nominal if that
+  // is unusable), no differential input; sum w^2 = mhat_F g (eq (49) with Fbar = g).
+  Result hover(const InternalState& internal) const noexcept {
+    Result r;
+    Scalar mass = internal.estimates.thrust;
+    if (!(std::abs(mass) <= InputGuard<Scalar>::kMaxMagnitude)) mass = config_.base.nominal.mass;
+    mass = laws_
+               .clamped(CoefficientEstimates<Scalar>{mass, config_.base.nominal.inertia,
+                                                     Vector3<Scalar>::Zero()})
+               .thrust;
+    Wrench<Scalar> hover_wrench;
+    hover_wrench.thrust = mass * config_.base.nominal.gravity;
+    const Allocation<Scalar> alloc = allocate_saturated(hover_wrench, config_.rotor);
+    r.command.speeds = alloc.speeds;
+    r.command.squared_speeds = alloc.squared_speeds;
+    r.motor.requested_squared_speeds = alloc.squared_speeds;
+    r.motor.speed_inputs << alloc.squared_speeds.sum(), Scalar(0), Scalar(0), Scalar(0);
+    r.motor.held = kAllChannels;
+    r.report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
+    if (alloc.saturated) r.report.merge(alloc.report());
+    return r;
+  }
+
+  // Eqs (49), (53)-(56) with the errata, then (60) through the saturating allocation.
+  Result map(const LawEvaluation<Scalar>& eval, const InternalState& internal) const noexcept {
+    if (!eval.valid) {
+      Result r = hover(internal);
+      r.report.merge(eval.report);
+      return r;
+    }
+    Result r;
+    r.report = eval.report;
+    r.diagnostics = eval.diagnostics;
+    const CoefficientEstimates<Scalar> est = laws_.clamped(internal.estimates);
+    const NominalInputs<Scalar>& nominal = eval.diagnostics.nominal;
+    // c_hat s .* (Fbar, taubar): the wrench the nominal rotor would give for the speeds of (60).
+    Wrench<Scalar> request;
+    request.thrust = est.thrust * nominal.thrust;
+    request.torque = est.torque.cwiseProduct(nominal.torque);
+    const Allocation<Scalar> alloc = allocate_saturated(request, config_.rotor);
+    r.command.speeds = alloc.speeds;
+    r.command.squared_speeds = alloc.squared_speeds;
+    const Vector4<Scalar> u = squared_speeds_from_wrench(request, config_.rotor);
+    r.motor.requested_squared_speeds = u;
+    r.motor.speed_inputs << u.sum(), u[1] - u[3], u[2] - u[0], -u[0] + u[1] - u[2] + u[3];
+    r.motor.yaw_scale = alloc.yaw_scale;
+    r.motor.roll_pitch_scale = alloc.roll_pitch_scale;
+    if (alloc.saturated) {
+      r.report.merge(alloc.report());
+      if (config_.saturation_adaptation == SaturationAdaptation::kHoldSaturatedChannels) {
+        std::uint8_t held = 0;
+        if (alloc.thrust_changed) held |= bit(Coefficient::kThrust);
+        if (alloc.roll_pitch_reduced) {
+          held |= bit(Coefficient::kTorqueX) | bit(Coefficient::kTorqueY) |
+                  bit(Coefficient::kCouplingX) | bit(Coefficient::kCouplingY);
+        }
+        if (alloc.yaw_reduced) held |= bit(Coefficient::kTorqueZ) | bit(Coefficient::kCouplingZ);
+        r.motor.held = held;
+        const auto& ch = config_.base.adaptation.channel;
+        for (int i = 0; i < kCoefficientCount; ++i) {
+          if ((held & (1U << unsigned(i))) != 0U && ch[std::size_t(i)].rate > Scalar(0)) {
+            r.report.raise(StatusFlag::kAdaptationFrozen);
+            break;
+          }
+        }
+      }
+    }
+    const auto& ch = config_.base.adaptation.channel;
+    const Vector7<Scalar> v = est.to_vector();
+    const auto& proj = laws_.projection();
+    for (int i = 0; i < kCoefficientCount; ++i) {
+      if (ch[std::size_t(i)].rate > Scalar(0) && (v[i] <= proj.lower[i] || v[i] >= proj.upper[i])) {
+        r.report.raise(StatusFlag::kEstimateAtBound);
+        break;
+      }
+    }
+    return r;
+  }
+
+  Config config_;
+  BacksteppingLaws<Scalar> laws_{};
+  Vector7<Scalar> scale_ = Vector7<Scalar>::Ones();
+  InternalState state_{};
+};
+
+using AdaptiveMotorSpeedControllerd = AdaptiveMotorSpeedController<double>;
+using AdaptiveMotorSpeedControllerf = AdaptiveMotorSpeedController<float>;
+using AdaptiveMotorSpeedConfigd = AdaptiveMotorSpeedConfig<double>;
+using AdaptiveMotorSpeedConfigf = AdaptiveMotorSpeedConfig<float>;
+
+}  // namespace quadctl
