@@ -2,3 +2,4 @@
 # the controller owns).
 quadctl_add_test(control_types_test SOURCES types_test.cpp LABELS control)
 quadctl_add_test(control_baseline_controller_test SOURCES baseline_controller_test.cpp LABELS control)
+quadctl_add_test(control_adaptive_motor_speed_test SOURCES adaptive_motor_speed_test.cpp LABELS control)
