@@ -2,8 +2,10 @@
 // checks, the (60) mapping of the estimated coefficients, unit invariance of the nominal rotor,
 // equivalence with the torque controller, the Lyapunov identity in motor-speed form, saturation
 // handling of the adaptation, bad input and allocation freedom.
-#include "quadctl/control/adaptive_motor_speed.hpp"
 
+// Include the allocation guard before any Eigen header.
+#include "support/eigen_no_malloc.hpp"
+//
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,9 +16,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "quadctl/control/adaptive_motor_speed.hpp"
 #include "quadctl/control/lyapunov.hpp"
 #include "quadctl/model/reduced_dynamics.hpp"
-#include "support/eigen_no_malloc.hpp"  // first: before any Eigen header
 #include "support/rk4.hpp"
 
 namespace quadctl {
