@@ -90,7 +90,8 @@ void print(const char* name, const Metrics& m, const SpeedLog& log) {
             << " s, final m_F*kF=" << m.est_end[0] << " kg, speeds [" << log.min_speed << ", "
             << log.max_speed << "] rpm, min requested w^2=" << log.min_requested_squared
             << ", saturated steps=" << log.saturated_steps << ", I_x start/end=" << m.est_start[1]
-            << "/" << m.est_end[1] << ", I_z start/end=" << m.est_start[3] << "/" << m.est_end[3]
+            << "/" << m.est_end[1] << ", I_y start/end=" << m.est_start[2] << "/" << m.est_end[2]
+            << ", I_z start/end=" << m.est_start[3] << "/" << m.est_end[3]
             << ", inside=" << m.estimates_inside << "\n";
 }
 

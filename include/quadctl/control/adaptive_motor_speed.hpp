@@ -386,7 +386,9 @@ class AdaptiveMotorSpeedController {
     const Allocation<Scalar> alloc = allocate_saturated(request, config_.rotor);
     r.command.speeds = alloc.speeds;
     r.command.squared_speeds = alloc.squared_speeds;
-    const Vector4<Scalar> u = squared_speeds_from_wrench(request, config_.rotor);
+    // Unsaturated, the allocation is (60) itself (same expression, bit for bit).
+    const Vector4<Scalar> u =
+        alloc.saturated ? squared_speeds_from_wrench(request, config_.rotor) : alloc.squared_speeds;
     r.motor.requested_squared_speeds = u;
     r.motor.speed_inputs << u.sum(), u[1] - u[3], u[2] - u[0], -u[0] + u[1] - u[2] + u[3];
     r.motor.yaw_scale = alloc.yaw_scale;
