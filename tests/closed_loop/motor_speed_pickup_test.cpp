@@ -4,7 +4,10 @@
 // payload that needs more than the maximum speed.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <string>
 
 #include "quadctl/control/adaptive_motor_speed.hpp"
 #include "support/closed_loop.hpp"
@@ -28,6 +31,11 @@ Scenario paper_scenario() {
   Scenario sc;
   sc.reference = [](double t) { return paper_reference()(t); };
   return sc;
+}
+
+/// Set QUADCTL_MOTOR_CSV=<dir> to write the runs' time series (for docs/figures); off in CI.
+const char* csv_dir() {
+  return std::getenv("QUADCTL_MOTOR_CSV");
 }
 
 /// The scenario's initial estimates: mass 0.8 kg, inertia 0.5 x true.
@@ -100,13 +108,24 @@ struct PickupRun {
   SpeedLog speeds;
 };
 
-PickupRun run_pickup(const MotorConfig& cfg) {
+PickupRun run_pickup(const MotorConfig& cfg, const char* csv_name = nullptr) {
   Scenario sc = paper_scenario();
+  sc.record = csv_name != nullptr && csv_dir() != nullptr;
   MotorController c(cfg);
   const State<double> meas0 = measure(pack(sc.initial), true);
   c.reset(quadctl::motor_speed_coefficients(initial_body(), cfg.rotor), meas0, sc.reference(0.0));
   PickupRun run;
   run.metrics = run_sampled(sc, motor_hooks(c, sc.rotor, run.speeds));
+  if (sc.record) {
+    std::ofstream out(std::string(csv_dir()) + "/" + csv_name);
+    out << "t,error,mass,inertia_x,inertia_y,inertia_z\n";
+    for (std::size_t i = 0; i < run.metrics.log.size(); i += 10) {
+      const LogSample& l = run.metrics.log[i];
+      out << l.t << "," << (l.position - l.reference).norm() << "," << l.mass_estimate << ","
+          << l.inertia_estimate[0] << "," << l.inertia_estimate[1] << "," << l.inertia_estimate[2]
+          << "\n";
+    }
+  }
   return run;
 }
 
@@ -187,7 +206,8 @@ TEST(MotorSpeedEquivalence, WrenchHistoryMatchesTorqueControllerWhenCoefficients
 // --- Section 4 pick-up with the rotor coefficients 30 % off -----------------------------------
 
 TEST(MotorSpeedPickup, RobustPresetRotorCoefficients30PercentHigh) {
-  const PickupRun run = run_pickup(MotorConfig::robust(rotor_off_by(1.3)));
+  const PickupRun run =
+      run_pickup(MotorConfig::robust(rotor_off_by(1.3)), "pickup_robust_x1.3.csv");
   print("robust, kF kM d x1.3", run.metrics, run.speeds);
   expect_pickup_quality(run, 0.03);
 }
@@ -202,7 +222,9 @@ TEST(MotorSpeedPickup, RobustPresetRotorCoefficients30PercentLow) {
 // the true rotor) move from their 0.5 x true (times the rotor error) start toward the truth.
 TEST(MotorSpeedPickup, PaperSimulationPresetLearnsInertiaCoefficients) {
   for (const double factor : {1.3, 0.7}) {
-    const PickupRun run = run_pickup(MotorConfig::paper_simulation(rotor_off_by(factor)));
+    const PickupRun run =
+        run_pickup(MotorConfig::paper_simulation(rotor_off_by(factor)),
+                   factor > 1 ? "pickup_paper_x1.3.csv" : "pickup_paper_x0.7.csv");
     print(factor > 1 ? "paper_simulation, x1.3" : "paper_simulation, x0.7", run.metrics,
           run.speeds);
     expect_pickup_quality(run, 0.02);
@@ -234,6 +256,7 @@ struct LimitRun {
   double z_error_at_release = 0;          ///< [m]
   double error_end = 0;                   ///< |e1| at the end [m]
   double mass_settle_after_drop = 1e300;  ///< last entry into the 5 % band of 1 kg
+  std::string csv;                        ///< t, z error, m_F kF, saturated (when recording)
 };
 
 // A 1 m circle at 1 rad/s (about 6 degrees of tilt) at 1 m height, ideal measurements, the rotor
@@ -287,6 +310,11 @@ LimitRun run_motor_limit(quadctl::SaturationAdaptation policy) {
       if (inside && !in_band) out.mass_settle_after_drop = t - release;
       in_band = inside;
     }
+    if (csv_dir() && k % 10 == 0) {
+      out.csv += std::to_string(t) + "," + std::to_string(meas.position[2] - ref.position[2]) +
+                 "," + std::to_string(mass) + "," +
+                 (r.report.has(quadctl::StatusFlag::kMotorSaturated) ? "1" : "0") + "\n";
+    }
     out.mass_end = mass;
     out.error_end = (meas.position - ref.position).norm();
     if (k == steps) break;
@@ -297,6 +325,12 @@ LimitRun run_motor_limit(quadctl::SaturationAdaptation policy) {
     x = rk4_step(f, t, x, dt);
   }
   if (!in_band) out.mass_settle_after_drop = 1e300;
+  if (csv_dir()) {
+    std::ofstream file(std::string(csv_dir()) + "/limit_" +
+                       (policy == quadctl::SaturationAdaptation::kIgnore ? "plain" : "hold") +
+                       ".csv");
+    file << "t,z_error,mass,saturated\n" << out.csv;
+  }
   return out;
 }
 
