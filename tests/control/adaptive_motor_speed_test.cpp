@@ -265,15 +265,18 @@ TYPED_TEST(MotorSpeedTyped, EquivalentToTorqueControllerWhenCoefficientsKnown) {
   torque.reset(CoefficientEstimates<S>::from_params(start));
   motor.reset(motor_speed_coefficients(start, rotor));
   std::mt19937 rng(3);
-  const double tol = rel_tol<S>();
+  // Round-off level: the two paths differ only by the multiply/divide by kF, d kF, kM.
+  const double tol = std::is_same<S, float>::value ? 2e-6 : 1e-14;
   for (int k = 0; k < 50; ++k) {
     const auto smp = random_sample<S>(rng);
     const auto rt = torque.compute(smp.state, smp.reference, torque.state());
     const auto rm = motor.compute(smp.state, smp.reference, motor.state());
     const Wrench<S> w = rm.wrench(rotor);
-    EXPECT_NEAR(double(w.thrust), double(rt.command.thrust), tol * 10);
+    EXPECT_NEAR(double(w.thrust), double(rt.command.thrust), tol * double(rt.command.thrust));
+    // Torques are differences of ~5e7 rpm^2 squared speeds: round-off scales with the thrust.
+    const double torque_scale = 0.5 * double(rt.command.thrust);  // d F
     for (int i = 0; i < 3; ++i) {
-      EXPECT_NEAR(double(w.torque[i]), double(rt.command.torque[i]), tol * 0.05);
+      EXPECT_NEAR(double(w.torque[i]), double(rt.command.torque[i]), tol * torque_scale);
     }
     const auto dt_ = torque.adaptation_rate(smp.state, smp.reference, torque.state());
     const auto dm = motor.adaptation_rate(smp.state, smp.reference, motor.state());
