@@ -243,6 +243,68 @@ TEST(MotorSpeedPickup, PaperSimulationPresetLearnsInertiaCoefficients) {
   }
 }
 
+// Continuous mode: RK4 on [plant; controller state] with compute() and adaptation_rate() in the
+// right side (the simulator's continuous mode), robust preset, rotor 30 % high, RK4 step 2 ms.
+TEST(MotorSpeedPickup, ContinuousModeMeetsTheSameBounds) {
+  using Full = Eigen::Matrix<double, 12 + MotorController::kStateSize, 1>;
+  Scenario sc = paper_scenario();
+  sc.dt = 2e-3;  // RK4 step (no sampling in continuous mode)
+  const MotorConfig cfg = MotorConfig::robust(rotor_off_by(1.3));
+  const MotorController c(cfg);
+  const State<double> meas0 = measure(pack(sc.initial), true);
+  Full x;
+  x << pack(sc.initial),
+      c.initial_state(quadctl::motor_speed_coefficients(initial_body(), cfg.rotor), meas0,
+                      sc.reference(0.0))
+          .to_vector();
+  double sum_sq = 0, max_post = 0, settle = 1e300, min_requested = 1e300;
+  long pre = 0;
+  bool in_band = false, saturated = false;
+  const long steps = std::lround(sc.duration / sc.dt);
+  for (long k = 0; k <= steps; ++k) {
+    const double t = k * sc.dt;
+    const auto internal =
+        MotorController::InternalState::from_vector(x.tail<MotorController::kStateSize>());
+    const FlatOutput<double> ref = sc.reference(t);
+    const auto r = c.compute(measure(x.head<12>(), true), ref, internal);
+    ASSERT_TRUE(x.allFinite());
+    const double e = (x.head<3>() - ref.position).norm();
+    if (t >= 2.0 && t < sc.pickup_time) sum_sq += e * e, ++pre;
+    if (t >= sc.pickup_time) {
+      max_post = std::max(max_post, e);
+      const double mass =
+          quadctl::physical_from_motor_speed(c.from_internal(internal.estimates), sc.rotor).thrust;
+      const bool inside = std::abs(mass - 1.2) <= 0.05 * 1.2;
+      if (inside && !in_band) settle = t - sc.pickup_time;
+      in_band = inside;
+    }
+    min_requested = std::min(min_requested, r.motor.requested_squared_speeds.minCoeff());
+    saturated = saturated || r.report.has(quadctl::StatusFlag::kMotorSaturated);
+    if (k == steps) break;
+    const RigidBodyParams<double> p = detail::true_params(sc, t);
+    auto f = [&](double tau, const Full& s) {
+      const auto is =
+          MotorController::InternalState::from_vector(s.tail<MotorController::kStateSize>());
+      const State<double> meas = measure(s.head<12>(), true);
+      const FlatOutput<double> rr = sc.reference(tau);
+      Full d;
+      d << plant_rate(s.head<12>(), c.compute(meas, rr, is).wrench(sc.rotor), p, true),
+          c.adaptation_rate(meas, rr, is);
+      return d;
+    };
+    x = rk4_step(f, t, x, sc.dt);
+  }
+  const double rms = std::sqrt(sum_sq / double(pre));
+  std::cout << "[motor pickup] continuous, robust, x1.3: rms[2,10)=" << rms * 1e3
+            << " mm, max[10,35]=" << max_post * 1e3 << " mm, mass settle=" << settle
+            << " s, min requested w^2=" << min_requested << "\n";
+  EXPECT_LE(rms, 2e-3);
+  EXPECT_LE(max_post, 0.03);
+  EXPECT_LE(settle, 3.0);
+  EXPECT_GT(min_requested, 0.0);
+  EXPECT_FALSE(saturated);
+}
+
 // --- motor limit ------------------------------------------------------------------------------
 
 struct LimitRun {
