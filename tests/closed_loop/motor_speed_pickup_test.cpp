@@ -316,6 +316,7 @@ struct LimitRun {
   double mass_at_drop = 0, mass_end = 0;  ///< m_F kF [kg]
   double mass_max_loaded = 0;             ///< max m_F kF while the payload is on [kg]
   double z_error_at_release = 0;          ///< [m]
+  double z_overshoot_after_drop = 0;      ///< max z error above the reference after the drop [m]
   double error_end = 0;                   ///< |e1| at the end [m]
   double mass_settle_after_drop = 1e300;  ///< last entry into the 5 % band of 1 kg
   std::string csv;                        ///< t, z error, m_F kF, saturated (when recording)
@@ -352,8 +353,8 @@ LimitRun run_motor_limit(quadctl::SaturationAdaptation policy) {
     if (!x.allFinite() || !r.command.speeds.allFinite()) out.finite = false;
     if (!bounds.contains(c.state().estimates.to_vector())) out.inside = false;
     const double mass = c.physical_estimates(truth).thrust;
-    if (r.report.has(quadctl::StatusFlag::kMotorSaturated)) {
-      ++out.saturated_steps;
+    if (r.report.has(quadctl::StatusFlag::kMotorSaturated)) ++out.saturated_steps;
+    if (r.report.has(quadctl::StatusFlag::kMotorSaturated) && t >= attach && t <= release) {
       out.max_tilt_error =
           std::max(out.max_tilt_error,
                    (meas.euler - r.diagnostics.attitude.angle).head<2>().cwiseAbs().maxCoeff());
@@ -368,6 +369,8 @@ LimitRun run_motor_limit(quadctl::SaturationAdaptation policy) {
       out.z_error_at_release = meas.position[2] - ref.position[2];
     }
     if (t > release) {
+      out.z_overshoot_after_drop =
+          std::max(out.z_overshoot_after_drop, meas.position[2] - ref.position[2]);
       const bool inside = std::abs(mass - 1.0) <= 0.05;
       if (inside && !in_band) out.mass_settle_after_drop = t - release;
       in_band = inside;
@@ -398,10 +401,12 @@ LimitRun run_motor_limit(quadctl::SaturationAdaptation policy) {
 
 void print(const char* name, const LimitRun& r) {
   std::cout << "[motor limit] " << name << ": saturated steps=" << r.saturated_steps
-            << ", held steps=" << r.held_steps << ", max tilt=" << r.max_tilt
-            << " rad, max tilt error while saturated=" << r.max_tilt_error
-            << " rad, max horizontal error while saturated=" << r.max_horizontal_error
+            << ", held steps=" << r.held_steps
+            << "; payload on and saturated: max tilt=" << r.max_tilt
+            << " rad, max tilt error=" << r.max_tilt_error
+            << " rad, max horizontal error=" << r.max_horizontal_error
             << " m, z error at release=" << r.z_error_at_release
+            << " m, z overshoot after drop=" << r.z_overshoot_after_drop
             << " m, m_F*kF at release/max loaded/end=" << r.mass_at_drop << "/" << r.mass_max_loaded
             << "/" << r.mass_end << " kg, settle after drop=" << r.mass_settle_after_drop
             << " s, final error=" << r.error_end << " m\n";
@@ -429,7 +434,7 @@ TEST(MotorSpeedLimit, PayloadBeyondMaxSpeedReportsSaturationKeepsAttitudeAndReco
   print("plain laws", plain);
   EXPECT_TRUE(plain.inside);
   EXPECT_GT(plain.mass_max_loaded, held.mass_max_loaded + 1.0);
-  EXPECT_GT(plain.max_tilt_error, 5 * held.max_tilt_error);
+  EXPECT_GT(plain.z_overshoot_after_drop, 1.5 * held.z_overshoot_after_drop);  // it unwinds
 }
 
 }  // namespace

@@ -185,7 +185,7 @@ TYPED_TEST(MotorSpeedTyped, SquaredSpeedsRealiseEq60OfTheEstimatedCoefficients) 
   c.reset(coeff);
   std::mt19937 rng(7);
   for (int k = 0; k < 50; ++k) {
-    const auto smp = random_sample<S>(rng);
+    const auto smp = random_sample<S>(rng, 0.5);  // small errors: no saturation
     const auto r = c.compute(smp.state, smp.reference, c.state());
     ASSERT_FALSE(r.report.has(StatusFlag::kMotorSaturated));
     const auto& nom = r.diagnostics.nominal;
