@@ -22,14 +22,9 @@ using TorqueConfig = quadctl::AdaptiveBacksteppingConfig<double>;
 using quadctl::CoefficientEstimates;
 using Vector7d = Eigen::Matrix<double, 7, 1>;
 
-const PaperWaypointReference& paper_reference() {
-  static const PaperWaypointReference reference;
-  return reference;
-}
-
 Scenario paper_scenario() {
   Scenario sc;
-  sc.reference = [](double t) { return paper_reference()(t); };
+  sc.reference = paper_reference_at;  // minimum-snap Section 4 trajectory (trajectory layer)
   return sc;
 }
 
