@@ -7,3 +7,4 @@ quadctl_add_test(control_command_filter_test SOURCES command_filter_test.cpp LAB
 quadctl_add_test(control_flat_reference_test SOURCES flat_reference_test.cpp LABELS control)
 quadctl_add_test(control_lyapunov_test SOURCES lyapunov_test.cpp LABELS control)
 quadctl_add_test(control_adaptive_backstepping_test SOURCES adaptive_backstepping_test.cpp LABELS control)
+quadctl_add_test(control_adaptive_motor_speed_test SOURCES adaptive_motor_speed_test.cpp LABELS control)
