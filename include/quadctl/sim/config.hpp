@@ -1,0 +1,246 @@
+// Plain configuration of one closed-loop simulation: vehicle (true plant), controller choice,
+// reference, sensors, payload events, wind and solver settings. Every struct has a non-throwing
+// check() naming the offending field and a throwing validate(). No SUNDIALS types appear here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "quadctl/core/error.hpp"
+#include "quadctl/core/types.hpp"
+#include "quadctl/model/params.hpp"
+#include "quadctl/model/state.hpp"
+
+namespace quadctl::sim {
+
+/// Which plant the simulator integrates.
+enum class PlantModel : std::uint8_t {
+  kReduced,    ///< the paper's design model, eqs (8)-(13) (Omega_B ~ Theta_dot)
+  kRigidBody,  ///< full Newton-Euler model, eq (7), with Theta_dot = T^-1 Omega_B (eq (4))
+};
+
+/// The true vehicle. These parameters belong to the simulator; the controller only sees its own
+/// nominal values and estimates (ControllerConfig).
+struct VehicleConfig {
+  PlantModel model = PlantModel::kRigidBody;
+  RigidBodyParamsd body;  ///< true mass, inertia, gravity (defaults: paper Section 4)
+  /// True rotor coefficients. `rotor.time_constant > 0` enables first-order motor dynamics
+  /// (the four motor speeds become ODE states); 0 means ideal motors.
+  RotorParamsd rotor;
+  /// Clip commanded motor speeds to [rotor.min_speed, rotor.max_speed] (eq (14) saturation).
+  /// When false (and motors are ideal) the commanded wrench is applied exactly.
+  bool limit_motor_speeds = true;
+  /// Initial true state. For the rigid-body model the body rates are T(euler) * euler_rate.
+  Stated initial_state;
+
+  ValidationError check() const noexcept;
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const {
+    throw_if_invalid(check());
+  }
+#endif
+};
+
+/// Which controller runs the vehicle.
+enum class ControllerKind : std::uint8_t {
+  kAdaptiveBackstepping,  ///< Theorem 1 torque-input adaptive controller (the default)
+  kAdaptiveMotorSpeed,    ///< Section 3.3 motor-speed-input adaptive controller
+  kBaseline,              ///< non-adaptive comparison controller, eqs (65)-(66)
+};
+
+/// Controller choice and the controller's own (nominal) knowledge of the vehicle. Gains and
+/// adaptation options are the control layer's parameter structs; the scenario loader fills them.
+struct ControllerConfig {
+  ControllerKind kind = ControllerKind::kAdaptiveBackstepping;
+  /// What the controller believes (initial estimates / fixed model of the baseline).
+  RigidBodyParamsd nominal_body;
+  /// Rotor coefficients the onboard allocator uses to turn a wrench command into motor speeds
+  /// (the true ones are VehicleConfig::rotor). Defaults equal the true defaults.
+  RotorParamsd nominal_rotor;
+
+  ValidationError check() const noexcept;
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const {
+    throw_if_invalid(check());
+  }
+#endif
+};
+
+/// A reference given by waypoints (minimum snap through positions and velocities, yaw with zero
+/// first and second derivative at each yaw waypoint), or a hover point.
+struct ReferenceConfig {
+  enum class Kind : std::uint8_t {
+    kHover,      ///< constant position `hover_position`, yaw `hover_yaw`
+    kWaypoints,  ///< minimum-snap through `waypoints` (trajectory layer)
+  };
+  struct Waypoint {
+    double time = 0.0;                     ///< [s], strictly increasing
+    Vector3d position = Vector3d::Zero();  ///< [m]
+    Vector3d velocity = Vector3d::Zero();  ///< [m/s]
+  };
+  struct YawWaypoint {
+    double time = 0.0;  ///< [s], strictly increasing
+    double yaw = 0.0;   ///< [rad]
+  };
+  Kind kind = Kind::kHover;
+  Vector3d hover_position = Vector3d::Zero();
+  double hover_yaw = 0.0;
+  std::vector<Waypoint> waypoints;
+  std::vector<YawWaypoint> yaw_waypoints;  ///< empty: yaw 0 throughout
+
+  ValidationError check() const noexcept;
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const {
+    throw_if_invalid(check());
+  }
+#endif
+};
+
+/// Where the controller's velocity comes from.
+enum class VelocitySource : std::uint8_t {
+  kTrue,       ///< the true velocity at the tick (for studies that isolate other effects)
+  kEstimator,  ///< a StateEstimator given to the Simulator (e.g. from delayed motion capture)
+};
+
+/// Motion capture: position (and optionally orientation), slow and late.
+struct MotionCaptureConfig {
+  bool enabled = false;                ///< false: the controller sees the true position
+  double rate_hz = 100.0;              ///< sample rate [Hz]
+  double delay_s = 8.33e-3;            ///< transport delay [s]
+  double position_noise_m = 1e-3;      ///< std of white Gaussian noise per axis [m]
+  bool provides_orientation = false;   ///< also measure Euler angles (used if the IMU is off)
+  double orientation_noise_rad = 0.0;  ///< std per angle [rad]
+
+  ValidationError check() const noexcept;
+};
+
+/// Onboard IMU / attitude estimate: attitude and body rates, fast.
+struct ImuConfig {
+  bool enabled = false;                           ///< false: true attitude and rates
+  double rate_hz = 1000.0;                        ///< [Hz]
+  double delay_s = 1e-3;                          ///< [s]
+  double attitude_noise_rad = 0.1 * kPi / 180.0;  ///< std per Euler angle [rad] (0.1 deg)
+  double body_rate_noise_rad_s = 0.005;           ///< std per axis [rad/s]
+
+  ValidationError check() const noexcept;
+
+  static constexpr double kPi = 3.14159265358979323846;
+};
+
+struct SensorConfig {
+  MotionCaptureConfig motion_capture;
+  ImuConfig imu;
+  VelocitySource velocity = VelocitySource::kTrue;
+
+  ValidationError check() const noexcept;
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const {
+    throw_if_invalid(check());
+  }
+#endif
+};
+
+/// Attach or detach a payload at a time or when the vehicle comes within a radius of a point.
+struct PayloadEvent {
+  enum class Trigger : std::uint8_t {
+    kAtTime,        ///< exactly at `time` (a segment boundary)
+    kWithinRadius,  ///< first time |position - point| <= radius after `time` (CVODE root finding)
+  };
+  enum class Action : std::uint8_t {
+    kAttach,  ///< add `payload` to the true parameters, eq (7): m = mq + mo, J = Jq + Jo
+    kDetach,  ///< remove the most recently attached payload still on board (`payload` unused)
+  };
+  Trigger trigger = Trigger::kAtTime;
+  Action action = Action::kAttach;
+  double time = 0.0;                  ///< kAtTime: event time; kWithinRadius: armed from here
+  Vector3d point = Vector3d::Zero();  ///< kWithinRadius: centre [m]
+  double radius = 0.05;               ///< kWithinRadius: [m]
+  Payload<double> payload;            ///< defaults: 0.2 kg, no inertia (paper Section 4)
+  std::string label;                  ///< name used in logs and summaries (may be empty)
+
+  ValidationError check() const noexcept;
+};
+
+/// Optional disturbance force on the centre of mass (world frame).
+struct WindConfig {
+  enum class Kind : std::uint8_t {
+    kNone,
+    kConstant,  ///< `force` for all t
+    kGust,      ///< force * (1 - cos(2 pi (t - start)/duration)) / 2 on [start, start+duration]
+  };
+  Kind kind = Kind::kNone;
+  Vector3d force = Vector3d::Zero();  ///< [N]
+  double gust_start_s = 0.0;
+  double gust_duration_s = 1.0;
+
+  ValidationError check() const noexcept;
+};
+
+/// How the controller is connected to the plant.
+enum class ControlMode : std::uint8_t {
+  kSampled,     ///< zero-order hold at `control_rate_hz` (the default; what a flight computer does)
+  kContinuous,  ///< controller state in the ODE, rhs calls compute + adaptation_rate (theory check)
+};
+
+/// Linear multistep family CVODE uses.
+enum class Integrator : std::uint8_t {
+  kAdams,  ///< non-stiff, fixed-point iteration (default)
+  kBdf,    ///< stiff, Newton with a dense linear solver
+};
+
+struct SolverSettings {
+  Integrator method = Integrator::kAdams;
+  /// Defaults measured in docs/simulator.md: position error vs a 1e-5 s RK4 reference far below
+  /// the millimetre tracking errors studied.
+  double relative_tolerance = 1e-8;
+  double absolute_tolerance = 1e-9;
+  /// Sampled mode: CVodeReInit at every control tick (the right-hand side jumps there). When false
+  /// the stop time is still set per segment but the multistep history is kept.
+  bool reinit_each_tick = true;
+  long max_steps_per_segment = 20000;  ///< CVodeSetMaxNumSteps
+  double max_step_s = 0.0;             ///< CVodeSetMaxStep; 0 = unlimited
+
+  ValidationError check() const noexcept;
+};
+
+struct SimulationSettings {
+  ControlMode mode = ControlMode::kSampled;
+  double control_rate_hz = 500.0;  ///< sampled mode ZOH rate; continuous mode: logging grid
+  double start_time_s = 0.0;
+  double duration_s = 35.0;  ///< paper Section 4
+  std::uint64_t seed = 1;    ///< sensor noise seed; the same seed gives the same CSV
+  SolverSettings solver;
+
+  ValidationError check() const noexcept;
+};
+
+struct OutputConfig {
+  std::string csv_path;      ///< empty: no CSV file (the CLI writes it)
+  std::string summary_path;  ///< empty: no JSON summary file
+  int log_every = 1;         ///< one log row every k control ticks (k >= 1)
+
+  ValidationError check() const noexcept;
+};
+
+/// Everything a simulation needs. The scenario loader fills this.
+struct SimulationConfig {
+  VehicleConfig vehicle;
+  ControllerConfig controller;
+  ReferenceConfig reference;
+  SensorConfig sensors;
+  std::vector<PayloadEvent> events;
+  WindConfig wind;
+  SimulationSettings settings;
+  OutputConfig output;
+
+  /// First problem found, with its field path (e.g. "events[1].radius").
+  ValidationError check() const noexcept;
+#if QUADCTL_HAS_EXCEPTIONS
+  void validate() const {
+    throw_if_invalid(check());
+  }
+#endif
+};
+
+}  // namespace quadctl::sim

@@ -1,0 +1,110 @@
+// The small interface the simulator drives every controller through. Adapters for the control
+// layer's controllers implement it (controller_adapters.hpp); tests may implement it directly.
+#pragma once
+
+#include <cstddef>
+
+#include "quadctl/core/status.hpp"
+#include "quadctl/core/types.hpp"
+#include "quadctl/model/state.hpp"
+#include "quadctl/trajectory/flat_output.hpp"
+
+namespace quadctl::sim {
+
+/// What the controller is given at a tick: the measured state (Euler rates, as the paper's
+/// controllers take it) and the measured body rates (the rigid-body model's extra state).
+struct Measurement {
+  Stated state;                           ///< position, velocity, euler, euler_rate
+  Vector3d body_rate = Vector3d::Zero();  ///< Omega_B [rad/s], consistent with state via eq (4)
+};
+
+/// Estimates in physical units, for logs and summaries.
+struct EstimateSnapshot {
+  double mass = 0.0;                    ///< [kg]
+  Vector3d inertia = Vector3d::Zero();  ///< [kg m^2]
+  Vector3d rho = Vector3d::Zero();      ///< rho_phi, rho_theta, rho_psi [-]
+};
+
+/// Diagnostics of one controller evaluation. Errors as the controller defines them.
+struct ControlDiagnostics {
+  Vector3d e1 = Vector3d::Zero();                         ///< position error
+  Vector3d e2 = Vector3d::Zero();                         ///< velocity-like error of step 2
+  double e3 = 0, e4 = 0, e5 = 0, e6 = 0, e7 = 0, e8 = 0;  ///< attitude/rate errors
+  double roll_ref = 0, pitch_ref = 0;                     ///< phi_d, theta_d [rad]
+  double roll_rate_ref = 0, pitch_rate_ref = 0;           ///< phi_dot_d, theta_dot_d [rad/s]
+  EstimateSnapshot estimates;
+  double lyapunov_v = 0.0;  ///< V (0 if not defined)
+  double lyapunov_w = 0.0;  ///< W with dV/dt = -W in the ideal case (0 if not defined)
+};
+
+/// The command of one evaluation: either a wrench (torque-input controllers) or motor speeds
+/// (motor-speed-input controllers), plus status and diagnostics.
+struct ControlOutput {
+  enum class Kind : unsigned char { kWrench, kMotorSpeeds };
+  Kind kind = Kind::kWrench;
+  Wrenchd wrench;                            ///< kWrench: thrust [N], body torques [N m]
+  Vector4d motor_speeds = Vector4d::Zero();  ///< kMotorSpeeds: commanded speeds [rpm]
+  StepReport report;
+  ControlDiagnostics diagnostics;
+};
+
+/// A controller as the simulator sees it. Every method the integrator calls is noexcept.
+///
+/// Sampled mode calls reset() once, then step() at each tick. Continuous mode packs the internal
+/// state (estimates, filter states) into the ODE state and calls compute() and
+/// internal_state_rate() from the right-hand side.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+
+  /// Short name for logs ("adaptive_backstepping", "baseline", ...).
+  virtual const char* name() const noexcept = 0;
+
+  /// Restore the initial internal state (estimates at their initial values, filters at rest,
+  /// initialised from the first measurement and reference).
+  virtual void reset(const Measurement& measured, const FlatOutputd& reference) noexcept = 0;
+
+  /// Sampled mode: compute the command and advance the internal state over `dt` [s].
+  virtual ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
+                             double dt) noexcept = 0;
+
+  /// Size of the packed internal state (0 for a memoryless law).
+  virtual std::size_t internal_state_size() const noexcept = 0;
+  /// Copy the current internal state into `out[0 .. internal_state_size())`.
+  virtual void get_internal_state(double* out) const noexcept = 0;
+  /// Overwrite the internal state from `in[0 .. internal_state_size())`.
+  virtual void set_internal_state(const double* in) noexcept = 0;
+
+  /// Continuous mode: the command for a given packed internal state (pure).
+  virtual ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
+                                const double* internal_state) const noexcept = 0;
+  /// Continuous mode: d(internal state)/dt (adaptation laws with projection, filter dynamics).
+  virtual void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
+                                   const double* internal_state, double* rate) const noexcept = 0;
+};
+
+/// A reference trajectory: sample(t) must be noexcept and allocation-free.
+class Reference {
+ public:
+  virtual ~Reference() = default;
+  virtual FlatOutputd sample(double t) const noexcept = 0;
+};
+
+/// The seam for a state estimator (VelocitySource::kEstimator). The simulator hands it every
+/// motion-capture sample when it becomes available and asks for the controller's state at each
+/// tick; the estimator may replace any field of the measured state (typically the velocity, and
+/// a delay-compensated position).
+class StateEstimator {
+ public:
+  virtual ~StateEstimator() = default;
+  /// Called once before the run with the initial (true) state at `time`.
+  virtual void reset(double time, const Stated& initial) noexcept = 0;
+  /// A motion-capture sample taken at `sample_time`, available now at `arrival_time`.
+  virtual void on_motion_capture(double sample_time, double arrival_time,
+                                 const Vector3d& position) noexcept = 0;
+  /// The state for the controller at tick `time`; `measured` holds the sensor-level values
+  /// (latest positions, IMU attitude and rates, velocity = 0) and is updated in place.
+  virtual void estimate(double time, Measurement& measured) noexcept = 0;
+};
+
+}  // namespace quadctl::sim

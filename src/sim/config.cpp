@@ -1,0 +1,186 @@
+// Validation of the simulation configuration: the first problem found, with its field path.
+
+// core/error.hpp's ValidationError::within() truncates long paths on purpose; once inlined here
+// GCC 12's -Wformat-truncation flags that snprintf. Silenced for this file only.
+#pragma GCC diagnostic ignored "-Wformat-truncation"
+#include "quadctl/sim/config.hpp"
+
+#include <cmath>
+
+namespace quadctl::sim {
+namespace {
+
+ValidationError check_finite_vector(const char* field, const Vector3d& v) noexcept {
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(v[i])) {
+      ValidationError e = ValidationError::make("", v[i], "a finite value");
+      static const char* const kAxis[] = {"x", "y", "z"};
+      std::snprintf(e.field, sizeof(e.field), "%s.%s", field, kAxis[i]);
+      return e;
+    }
+  }
+  return {};
+}
+
+ValidationError check_rate(const char* field, double rate) noexcept {
+  if (!std::isfinite(rate) || !(rate > 0.0) || rate > 1e6) {
+    return ValidationError::make(field, rate, "a finite rate in (0, 1e6] Hz");
+  }
+  return {};
+}
+
+}  // namespace
+
+ValidationError VehicleConfig::check() const noexcept {
+  if (auto e = body.check()) return e.within("body");
+  if (auto e = rotor.check()) return e.within("rotor");
+  if (auto e = check_finite_vector("initial_state.position", initial_state.position)) return e;
+  if (auto e = check_finite_vector("initial_state.velocity", initial_state.velocity)) return e;
+  if (auto e = check_finite_vector("initial_state.euler", initial_state.euler)) return e;
+  if (auto e = check_finite_vector("initial_state.euler_rate", initial_state.euler_rate)) return e;
+  constexpr double kMaxTilt = 1.4;  // rad; eq (4) is singular at |phi| = pi/2
+  if (std::abs(initial_state.euler[0]) > kMaxTilt) {
+    return ValidationError::make("initial_state.euler.x", initial_state.euler[0],
+                                 "a roll angle with |phi| <= 1.4 rad (eq (4) is singular at pi/2)");
+  }
+  return {};
+}
+
+ValidationError ControllerConfig::check() const noexcept {
+  if (auto e = nominal_body.check()) return e.within("nominal_body");
+  if (auto e = nominal_rotor.check()) return e.within("nominal_rotor");
+  return {};
+}
+
+ValidationError ReferenceConfig::check() const noexcept {
+  if (auto e = check_finite_vector("hover_position", hover_position)) return e;
+  if (auto e = check_finite("hover_yaw", hover_yaw)) return e;
+  if (kind == Kind::kWaypoints && waypoints.size() < 2) {
+    return ValidationError::make("waypoints", double(waypoints.size()),
+                                 "at least 2 waypoints for kind waypoints");
+  }
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const int index = int(i);
+    const Waypoint& w = waypoints[i];
+    if (auto e = check_finite("time", w.time)) return e.within("waypoints", index);
+    if (i > 0 && !(w.time > waypoints[i - 1].time)) {
+      return ValidationError::make("time", w.time, "a time greater than the previous waypoint's")
+          .within("waypoints", index);
+    }
+    if (auto e = check_finite_vector("position", w.position)) return e.within("waypoints", index);
+    if (auto e = check_finite_vector("velocity", w.velocity)) return e.within("waypoints", index);
+  }
+  for (std::size_t i = 0; i < yaw_waypoints.size(); ++i) {
+    const int index = int(i);
+    const YawWaypoint& w = yaw_waypoints[i];
+    if (auto e = check_finite("time", w.time)) return e.within("yaw_waypoints", index);
+    if (i > 0 && !(w.time > yaw_waypoints[i - 1].time)) {
+      return ValidationError::make("time", w.time, "a time greater than the previous waypoint's")
+          .within("yaw_waypoints", index);
+    }
+    if (auto e = check_finite("yaw", w.yaw)) return e.within("yaw_waypoints", index);
+  }
+  if (yaw_waypoints.size() == 1) {
+    return ValidationError::make("yaw_waypoints", 1.0, "none or at least 2 yaw waypoints");
+  }
+  return {};
+}
+
+ValidationError MotionCaptureConfig::check() const noexcept {
+  if (!enabled) return {};
+  if (auto e = check_rate("rate_hz", rate_hz)) return e;
+  if (auto e = check_non_negative("delay_s", delay_s)) return e;
+  if (delay_s > 1.0) return ValidationError::make("delay_s", delay_s, "a delay <= 1 s");
+  if (auto e = check_non_negative("position_noise_m", position_noise_m)) return e;
+  if (auto e = check_non_negative("orientation_noise_rad", orientation_noise_rad)) return e;
+  return {};
+}
+
+ValidationError ImuConfig::check() const noexcept {
+  if (!enabled) return {};
+  if (auto e = check_rate("rate_hz", rate_hz)) return e;
+  if (auto e = check_non_negative("delay_s", delay_s)) return e;
+  if (delay_s > 1.0) return ValidationError::make("delay_s", delay_s, "a delay <= 1 s");
+  if (auto e = check_non_negative("attitude_noise_rad", attitude_noise_rad)) return e;
+  if (auto e = check_non_negative("body_rate_noise_rad_s", body_rate_noise_rad_s)) return e;
+  return {};
+}
+
+ValidationError SensorConfig::check() const noexcept {
+  if (auto e = motion_capture.check()) return e.within("motion_capture");
+  if (auto e = imu.check()) return e.within("imu");
+  return {};
+}
+
+ValidationError PayloadEvent::check() const noexcept {
+  if (auto e = check_finite("time", time)) return e;
+  if (trigger == Trigger::kWithinRadius) {
+    if (auto e = check_finite_vector("point", point)) return e;
+    if (auto e = check_positive("radius", radius)) return e;
+  }
+  if (action == Action::kAttach) {
+    if (auto e = payload.check()) return e.within("payload");
+  }
+  return {};
+}
+
+ValidationError WindConfig::check() const noexcept {
+  if (kind == Kind::kNone) return {};
+  if (auto e = check_finite_vector("force", force)) return e;
+  if (kind == Kind::kGust) {
+    if (auto e = check_finite("gust_start_s", gust_start_s)) return e;
+    if (auto e = check_positive("gust_duration_s", gust_duration_s)) return e;
+  }
+  return {};
+}
+
+ValidationError SolverSettings::check() const noexcept {
+  if (auto e = check_positive("relative_tolerance", relative_tolerance)) return e;
+  if (relative_tolerance > 1e-2) {
+    return ValidationError::make("relative_tolerance", relative_tolerance, "a value <= 1e-2");
+  }
+  if (auto e = check_positive("absolute_tolerance", absolute_tolerance)) return e;
+  if (max_steps_per_segment < 1) {
+    return ValidationError::make("max_steps_per_segment", double(max_steps_per_segment),
+                                 "an integer >= 1");
+  }
+  if (auto e = check_non_negative("max_step_s", max_step_s)) return e;
+  return {};
+}
+
+ValidationError SimulationSettings::check() const noexcept {
+  if (auto e = check_rate("control_rate_hz", control_rate_hz)) return e;
+  if (auto e = check_finite("start_time_s", start_time_s)) return e;
+  if (auto e = check_positive("duration_s", duration_s)) return e;
+  if (auto e = solver.check()) return e.within("solver");
+  return {};
+}
+
+ValidationError OutputConfig::check() const noexcept {
+  if (log_every < 1)
+    return ValidationError::make("log_every", double(log_every), "an integer >= 1");
+  return {};
+}
+
+ValidationError SimulationConfig::check() const noexcept {
+  if (auto e = vehicle.check()) return e.within("vehicle");
+  if (auto e = controller.check()) return e.within("controller");
+  if (auto e = reference.check()) return e.within("reference");
+  if (auto e = sensors.check()) return e.within("sensors");
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    if (auto e = events[i].check()) return e.within("events", int(i));
+  }
+  if (auto e = wind.check()) return e.within("wind");
+  if (auto e = settings.check()) return e.within("settings");
+  if (auto e = output.check()) return e.within("output");
+  if (settings.mode == ControlMode::kContinuous &&
+      (sensors.motion_capture.enabled || sensors.imu.enabled ||
+       sensors.velocity == VelocitySource::kEstimator)) {
+    return ValidationError::make("sensors", 1.0,
+                                 "both sensor channels disabled and velocity `true` when "
+                                 "settings.mode is continuous");
+  }
+  return {};
+}
+
+}  // namespace quadctl::sim
