@@ -16,6 +16,9 @@ endforeach()
 add_library(quadctl_sim
   config.cpp
   log.cpp
+  sensors.cpp
+  simulator.cpp
+  summary.cpp
 )
 add_library(quadctl::sim ALIAS quadctl_sim)
 set_target_properties(quadctl_sim PROPERTIES EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)

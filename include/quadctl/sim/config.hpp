@@ -219,6 +219,8 @@ struct OutputConfig {
   std::string csv_path;      ///< empty: no CSV file (the CLI writes it)
   std::string summary_path;  ///< empty: no JSON summary file
   int log_every = 1;         ///< one log row every k control ticks (k >= 1)
+  /// Keep every sensor sample (time stamps, measured and true values) in RunResult.
+  bool record_sensor_samples = false;
 
   ValidationError check() const noexcept;
 };

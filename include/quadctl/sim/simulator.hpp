@@ -54,6 +54,18 @@ struct EventRecord {
   double mass_before = 0.0, mass_after = 0.0;  ///< true mass [kg]
 };
 
+/// One sensor sample, as recorded when OutputConfig::record_sensor_samples is set.
+struct SensorSample {
+  enum class Channel : unsigned char { kMotionCapture, kImu };
+  Channel channel = Channel::kMotionCapture;
+  double sample_time = 0.0;   ///< when the true state was sampled [s]
+  double arrival_time = 0.0;  ///< sample_time + transport delay [s]
+  /// Motion capture: position [m] and Euler angles [rad]; IMU: Euler angles [rad] and body
+  /// rates [rad/s].
+  Vector3d first = Vector3d::Zero(), second = Vector3d::Zero();
+  Vector3d true_first = Vector3d::Zero(), true_second = Vector3d::Zero();  ///< noise-free
+};
+
 /// Summary of one phase (the interval between consecutive events, or start/end of the run).
 struct PhaseSummary {
   int index = 0;
@@ -78,6 +90,7 @@ struct RunResult {
   std::vector<EventRecord> events;
   RunStatistics statistics;
   std::vector<LogRow> log;  ///< kept when Simulator::run(true); otherwise empty
+  std::vector<SensorSample> sensor_samples;  ///< when OutputConfig::record_sensor_samples
   double end_time = 0.0;
 };
 

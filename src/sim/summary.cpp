@@ -1,0 +1,249 @@
+// Run summary as JSON (a small writer; no dependency) and as a text table.
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+#include <string>
+
+#include "quadctl/sim/simulator.hpp"
+
+namespace quadctl::sim {
+namespace {
+
+/// Minimal streaming JSON writer: objects, arrays, numbers (non-finite -> null), strings.
+class JsonWriter {
+ public:
+  explicit JsonWriter(std::ostream& out) : out_(out) {}
+
+  void begin_object() { open('{'); }
+  void end_object() { close('}'); }
+  void begin_array() { open('['); }
+  void end_array() { close(']'); }
+  void key(const char* name) {
+    separator();
+    string(name);
+    out_ << ": ";
+    after_key_ = true;
+  }
+  void value(double v) {
+    separator();
+    if (!std::isfinite(v)) {
+      out_ << "null";
+      return;
+    }
+    char buffer[40];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), v);  // shortest round-trip
+    out_.write(buffer, result.ptr - buffer);
+  }
+  void value(long v) {
+    separator();
+    out_ << v;
+  }
+  void value(int v) { value(long(v)); }
+  void value(const std::string& s) {
+    separator();
+    string(s.c_str());
+  }
+  void value(const char* s) {
+    separator();
+    string(s);
+  }
+  void value(bool b) {
+    separator();
+    out_ << (b ? "true" : "false");
+  }
+  void vector3(const Vector3d& v) {
+    begin_array();
+    for (int i = 0; i < 3; ++i) value(v[i]);
+    end_array();
+  }
+
+ private:
+  void open(char c) {
+    separator();
+    out_ << c;
+    first_ = true;
+    ++depth_;
+  }
+  void close(char c) {
+    --depth_;
+    if (!first_) newline();
+    out_ << c;
+    first_ = false;
+  }
+  void newline() {
+    out_ << '\n';
+    for (int i = 0; i < depth_; ++i) out_ << "  ";
+  }
+  void separator() {
+    if (after_key_) {
+      after_key_ = false;
+      return;
+    }
+    if (depth_ == 0) return;
+    if (!first_) out_ << ',';
+    newline();
+    first_ = false;
+  }
+  void string(const char* s) {
+    out_ << '"';
+    for (const char* p = s; *p != '\0'; ++p) {
+      const unsigned char c = static_cast<unsigned char>(*p);
+      switch (c) {
+        case '"':
+          out_ << "\\\"";
+          break;
+        case '\\':
+          out_ << "\\\\";
+          break;
+        case '\n':
+          out_ << "\\n";
+          break;
+        case '\t':
+          out_ << "\\t";
+          break;
+        case '\r':
+          out_ << "\\r";
+          break;
+        default:
+          if (c < 0x20) {
+            char escaped[8];
+            std::snprintf(escaped, sizeof(escaped), "\\u%04x", c);
+            out_ << escaped;
+          } else {
+            out_ << *p;
+          }
+      }
+    }
+    out_ << '"';
+  }
+
+  std::ostream& out_;
+  int depth_ = 0;
+  bool first_ = true;
+  bool after_key_ = false;
+};
+
+void write_estimates(JsonWriter& json, const EstimateSnapshot& e) {
+  json.begin_object();
+  json.key("mass");
+  json.value(e.mass);
+  json.key("inertia");
+  json.vector3(e.inertia);
+  json.key("rho");
+  json.vector3(e.rho);
+  json.end_object();
+}
+
+}  // namespace
+
+void write_summary_json(std::ostream& out, const RunResult& result) {
+  JsonWriter json(out);
+  json.begin_object();
+  json.key("end_time");
+  json.value(result.end_time);
+  json.key("phases");
+  json.begin_array();
+  for (const PhaseSummary& p : result.phases) {
+    json.begin_object();
+    json.key("index");
+    json.value(p.index);
+    json.key("label");
+    json.value(p.label);
+    json.key("start_time");
+    json.value(p.start_time);
+    json.key("end_time");
+    json.value(p.end_time);
+    json.key("samples");
+    json.value(p.samples);
+    json.key("rms_position_error");
+    json.value(p.rms_position_error);
+    json.key("max_position_error");
+    json.value(p.max_position_error);
+    json.key("max_abs_z_error");
+    json.value(p.max_abs_z_error);
+    json.key("true_mass");
+    json.value(p.true_mass);
+    json.key("final_estimates");
+    write_estimates(json, p.final_estimates);
+    json.key("mass_settle_time");
+    if (p.mass_settle_time >= 0.0) {
+      json.value(p.mass_settle_time);
+    } else {
+      json.value(std::nan(""));  // never settled: null
+    }
+    json.key("time_saturated");
+    json.value(p.time_saturated);
+    json.key("peak_thrust");
+    json.value(p.peak_thrust);
+    json.end_object();
+  }
+  json.end_array();
+  json.key("events");
+  json.begin_array();
+  for (const EventRecord& e : result.events) {
+    json.begin_object();
+    json.key("time");
+    json.value(e.time);
+    json.key("index");
+    json.value(e.index);
+    json.key("action");
+    json.value(e.action == PayloadEvent::Action::kAttach ? "attach" : "detach");
+    json.key("label");
+    json.value(e.label);
+    json.key("mass_before");
+    json.value(e.mass_before);
+    json.key("mass_after");
+    json.value(e.mass_after);
+    json.end_object();
+  }
+  json.end_array();
+  const RunStatistics& s = result.statistics;
+  json.key("statistics");
+  json.begin_object();
+  json.key("steps");
+  json.value(s.steps);
+  json.key("rhs_evaluations");
+  json.value(s.rhs_evaluations);
+  json.key("error_test_failures");
+  json.value(s.error_test_failures);
+  json.key("nonlinear_iterations");
+  json.value(s.nonlinear_iterations);
+  json.key("root_evaluations");
+  json.value(s.root_evaluations);
+  json.key("reinitialisations");
+  json.value(s.reinitialisations);
+  json.key("control_ticks");
+  json.value(s.control_ticks);
+  json.key("segments");
+  json.value(s.segments);
+  json.key("steps_per_tick");
+  json.value(s.steps_per_tick());
+  json.end_object();
+  json.end_object();
+  out << '\n';
+}
+
+void write_summary_table(std::ostream& out, const RunResult& result) {
+  char line[320];
+  std::snprintf(line, sizeof(line), "%-5s %-12s %9s %9s %11s %11s %10s %9s %9s %10s %10s\n",
+                "phase", "label", "start[s]", "end[s]", "rms_pos[m]", "max_pos[m]", "max|ez|[m]",
+                "m_hat[kg]", "m[kg]", "settle[s]", "sat[s]");
+  out << line;
+  for (const PhaseSummary& p : result.phases) {
+    std::snprintf(line, sizeof(line),
+                  "%-5d %-12.12s %9.3f %9.3f %11.3e %11.3e %10.3e %9.4f %9.4f %10.3f %10.3f\n",
+                  p.index, p.label.c_str(), p.start_time, p.end_time, p.rms_position_error,
+                  p.max_position_error, p.max_abs_z_error, p.final_estimates.mass, p.true_mass,
+                  p.mass_settle_time, p.time_saturated);
+    out << line;
+  }
+  const RunStatistics& s = result.statistics;
+  std::snprintf(line, sizeof(line),
+                "CVODE: %ld steps (%.2f per tick), %ld rhs evaluations, %ld reinits, %ld ticks\n",
+                s.steps, s.steps_per_tick(), s.rhs_evaluations, s.reinitialisations,
+                s.control_ticks);
+  out << line;
+}
+
+}  // namespace quadctl::sim

@@ -1,0 +1,5 @@
+# Simulator tests (need the compiled quadctl::sim, i.e. QUADCTL_BUILD_SIM=ON).
+if(NOT TARGET quadctl::sim)
+  return()
+endif()
+quadctl_add_test(sim_simulator_test SOURCES simulator_test.cpp LIBS quadctl::sim LABELS sim)
