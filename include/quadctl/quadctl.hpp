@@ -6,5 +6,5 @@
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
 #include "quadctl/model.hpp"
-#include "quadctl/trajectory/flat_output.hpp"
+#include "quadctl/trajectory.hpp"
 #include "quadctl/trajectory/flat_reference.hpp"
