@@ -1,8 +1,4 @@
 // Validation of the simulation configuration: the first problem found, with its field path.
-
-// core/error.hpp's ValidationError::within() truncates long paths on purpose; once inlined here
-// GCC 12's -Wformat-truncation flags that snprintf. Silenced for this file only.
-#pragma GCC diagnostic ignored "-Wformat-truncation"
 #include "quadctl/sim/config.hpp"
 
 #include <cmath>
@@ -47,7 +43,14 @@ ValidationError VehicleConfig::check() const noexcept {
 }
 
 ValidationError ControllerConfig::check() const noexcept {
-  if (auto e = nominal_body.check()) return e.within("nominal_body");
+  if (kind == ControllerKind::kAdaptiveBackstepping) {
+    if (auto e = adaptive.check()) return e.within("adaptive");
+    if (use_initial_estimates) {
+      if (auto e = initial_estimates.check()) return e.within("initial_estimates");
+    }
+  } else {
+    if (auto e = baseline.check()) return e.within("baseline");
+  }
   if (auto e = nominal_rotor.check()) return e.within("nominal_rotor");
   return {};
 }

@@ -24,7 +24,8 @@ constexpr double kArrivalSlack = 1e-9;
 Vector3d noisy(const Vector3d& value, double sigma, GaussianSource& noise) noexcept {
   if (!(sigma > 0.0)) return value;
   Vector3d out;
-  for (int i = 0; i < 3; ++i) out[i] = value[i] + sigma * noise.next();
+  for (int i = 0; i < 3; ++i)
+    out[i] = value[i] + sigma * noise.next();
   return out;
 }
 
@@ -52,19 +53,16 @@ double GaussianSource::next() noexcept {
 
 SensorChannel::SensorChannel(bool enabled, double rate_hz, double delay_s, std::uint64_t seed,
                              double t0, SensorSample::Channel kind)
-    : enabled_(enabled),
-      rate_hz_(rate_hz),
-      delay_(delay_s),
-      t0_(t0),
-      kind_(kind),
-      noise_(seed) {}
+    : enabled_(enabled), rate_hz_(rate_hz), delay_(delay_s), t0_(t0), kind_(kind), noise_(seed) {}
 
 double SensorChannel::next_sample_time() const noexcept {
   if (!enabled_) return std::numeric_limits<double>::infinity();
   return t0_ + double(next_index_) / rate_hz_;
 }
 
-void SensorChannel::push(const SensorSample& sample) { in_flight_.push_back(sample); }
+void SensorChannel::push(const SensorSample& sample) {
+  in_flight_.push_back(sample);
+}
 
 void SensorChannel::arrive(double t, std::vector<SensorSample>* arrived) {
   while (!in_flight_.empty() && in_flight_.front().arrival_time <= t + kArrivalSlack) {
@@ -114,8 +112,8 @@ void SensorSuite::sample_due(double t, const Vector3d& position, const Vector3d&
     s.true_first = position;
     s.true_second = euler;
     s.first = noisy(position, c.position_noise_m, mocap_.noise());
-    s.second = c.provides_orientation ? noisy(euler, c.orientation_noise_rad, mocap_.noise())
-                                      : euler;
+    s.second =
+        c.provides_orientation ? noisy(euler, c.orientation_noise_rad, mocap_.noise()) : euler;
     mocap_.push(s);
     if (record_) recorded_.push_back(s);
     mocap_.advance_schedule();

@@ -63,8 +63,7 @@ class SensorSuite {
 
   /// Prime both channels with the noise-free initial state (what the controller sees before the
   /// first sample has arrived).
-  void prime(double t0, const Vector3d& position, const Vector3d& euler,
-             const Vector3d& body_rate);
+  void prime(double t0, const Vector3d& position, const Vector3d& euler, const Vector3d& body_rate);
   double next_sample_time() const noexcept;
   /// Take every sample whose time is <= t from the true state at t.
   void sample_due(double t, const Vector3d& position, const Vector3d& euler,
@@ -72,8 +71,7 @@ class SensorSuite {
   /// The measurement at tick t: latest arrived position (motion capture), attitude and rates
   /// (IMU); true values for disabled channels; velocity true (the estimator may replace it).
   Measurement measure(double t, const Vector3d& position, const Vector3d& velocity,
-                      const Vector3d& euler, const Vector3d& euler_rate,
-                      const Vector3d& body_rate);
+                      const Vector3d& euler, const Vector3d& euler_rate, const Vector3d& body_rate);
   /// Hand the motion-capture samples that arrived since the last call to the estimator.
   void deliver_motion_capture(StateEstimator& estimator);
 

@@ -51,7 +51,9 @@ struct TrueState {
 };
 
 /// Signed square root: a squared speed below zero (possible without limits) as a negative speed.
-double signed_sqrt(double u) noexcept { return u >= 0.0 ? std::sqrt(u) : -std::sqrt(-u); }
+double signed_sqrt(double u) noexcept {
+  return u >= 0.0 ? std::sqrt(u) : -std::sqrt(-u);
+}
 
 /// What the actuators do with a controller output: the squared speeds the ESCs are asked for.
 struct ActuatorCommand {
@@ -206,7 +208,8 @@ class Simulator::Impl {
     const Vector4d speeds = y.vec4(motor_offset_);
     if (motor_rate != nullptr) {
       Vector4d target;
-      for (int i = 0; i < 4; ++i) target[i] = std::sqrt(std::max(squared_cmd[i], 0.0));
+      for (int i = 0; i < 4; ++i)
+        target[i] = std::sqrt(std::max(squared_cmd[i], 0.0));
       *motor_rate = motor_speed_derivative(speeds, target, rotor);
     }
     return wrench_from_squared_speeds(Vector4d(speeds.cwiseProduct(speeds)), rotor);
@@ -323,7 +326,7 @@ class Simulator::Impl {
   std::vector<int> root_events_;
 
   // Per-run state.
-  RigidBodyParamsd body_;                 // true parameters now
+  RigidBodyParamsd body_;                  // true parameters now
   std::vector<Payload<double>> attached_;  // payloads on board, in attach order
   std::vector<char> event_armed_, event_fired_;
   Vector4d held_squared_ = Vector4d::Zero();
@@ -475,8 +478,10 @@ void Simulator::Impl::apply_event(int index, double t, RunResult& result) {
   // Eq (7): m = mq + mo, J = Jq + Jo, recomputed from the base vehicle so that a detach restores
   // the original parameters exactly (no accumulated round-off).
   body_ = config_.vehicle.body;
-  for (const Payload<double>& p : attached_) body_ = with_payload(body_, p);
+  for (const Payload<double>& p : attached_)
+    body_ = with_payload(body_, p);
   record.mass_after = body_.mass;
+  controller_->set_true_parameters(body_);
   // No momentum jump: position, velocity, attitude and body rates are continuous (the payload
   // moves with the vehicle at the instant of capture/release); see docs/simulator.md.
   result.events.push_back(record);
@@ -524,7 +529,8 @@ void Simulator::Impl::tick(double t, double dt, bool keep_log, LogSink* sink, Ru
   if (motor_dynamics_) {
     speeds = y.vec4(motor_offset_);
   } else {
-    for (int i = 0; i < 4; ++i) speeds[i] = signed_sqrt(held_.squared_speeds[i]);
+    for (int i = 0; i < 4; ++i)
+      speeds[i] = signed_sqrt(held_.squared_speeds[i]);
   }
 
   // Phase statistics (every tick).
@@ -538,8 +544,8 @@ void Simulator::Impl::tick(double t, double dt, bool keep_log, LogSink* sink, Ru
   ps.final_estimates = out.diagnostics.estimates;
   ps.peak_thrust = std::max(ps.peak_thrust, applied.thrust);
   if (held_.saturated) ps.time_saturated += dt;
-  const bool outside = !(std::abs(out.diagnostics.estimates.mass - body_.mass) <=
-                         kMassSettleBand * body_.mass);
+  const bool outside =
+      !(std::abs(out.diagnostics.estimates.mass - body_.mass) <= kMassSettleBand * body_.mass);
   if (outside) phase_acc_.last_outside_band_end = t + dt;
   phase_acc_.last_tick_outside = outside;
   phase_acc_.any_tick = true;
@@ -617,6 +623,7 @@ RunResult Simulator::Impl::run(bool keep_log, LogSink* sink) {
   stats_ = RunStatistics{};
   initial_step_hint_ = 0.0;
   phases_.clear();
+  controller_->set_true_parameters(body_);
   sensors_ = std::make_unique<detail::SensorSuite>(config_.sensors, settings.seed, t0,
                                                    config_.output.record_sensor_samples);
   if (estimator_) estimator_->reset(t0, config_.vehicle.initial_state);
@@ -646,7 +653,8 @@ RunResult Simulator::Impl::run(bool keep_log, LogSink* sink) {
   long next_tick_index = 0;
   auto tick_time = [&](long k) { return t0 + double(k) * dt; };
   std::vector<int> time_events;  // indices of timed events and root-event arm times, by time
-  for (std::size_t i = 0; i < config_.events.size(); ++i) time_events.push_back(int(i));
+  for (std::size_t i = 0; i < config_.events.size(); ++i)
+    time_events.push_back(int(i));
   std::stable_sort(time_events.begin(), time_events.end(), [&](int a, int b) {
     return config_.events[std::size_t(a)].time < config_.events[std::size_t(b)].time;
   });
@@ -723,8 +731,7 @@ RunResult Simulator::Impl::run(bool keep_log, LogSink* sink) {
       t = reached;
       for (std::size_t k = 0; k < root_events_.size(); ++k) {
         const int index = root_events_[k];
-        if (info[k] != 0 && event_armed_[std::size_t(index)] &&
-            !event_fired_[std::size_t(index)]) {
+        if (info[k] != 0 && event_armed_[std::size_t(index)] && !event_fired_[std::size_t(index)]) {
           apply_event(index, t, result);
         }
       }
@@ -752,8 +759,12 @@ Simulator::~Simulator() = default;
 Simulator::Simulator(Simulator&&) noexcept = default;
 Simulator& Simulator::operator=(Simulator&&) noexcept = default;
 
-RunResult Simulator::run(bool keep_log, LogSink* sink) { return impl_->run(keep_log, sink); }
+RunResult Simulator::run(bool keep_log, LogSink* sink) {
+  return impl_->run(keep_log, sink);
+}
 
-const SimulationConfig& Simulator::config() const noexcept { return impl_->config(); }
+const SimulationConfig& Simulator::config() const noexcept {
+  return impl_->config();
+}
 
 }  // namespace quadctl::sim

@@ -54,7 +54,8 @@ class JsonWriter {
   }
   void vector3(const Vector3d& v) {
     begin_array();
-    for (int i = 0; i < 3; ++i) value(v[i]);
+    for (int i = 0; i < 3; ++i)
+      value(v[i]);
     end_array();
   }
 
@@ -73,7 +74,8 @@ class JsonWriter {
   }
   void newline() {
     out_ << '\n';
-    for (int i = 0; i < depth_; ++i) out_ << "  ";
+    for (int i = 0; i < depth_; ++i)
+      out_ << "  ";
   }
   void separator() {
     if (after_key_) {

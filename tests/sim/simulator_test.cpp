@@ -79,7 +79,8 @@ TEST(SimulatorAccuracy, TorqueFreeTumblingConservesMomentumAndEnergy) {
   c.vehicle.body.inertia = Vector3d(3.2e-3, 4.1e-3, 5e-3);
   // Spin about the major axis with a nutation: Euler angles stay away from phi = pi/2.
   const Vector3d body_rate(0.8, -0.6, 6.0);
-  c.vehicle.initial_state.euler_rate = euler_rate_from_body_rate(Vector3d::Zero().eval(), body_rate);
+  c.vehicle.initial_state.euler_rate =
+      euler_rate_from_body_rate(Vector3d::Zero().eval(), body_rate);
   const RunResult r = run(c, std::make_unique<ConstantWrenchController>(0.0));
   const Vector3d j = c.vehicle.body.inertia;
   const double h0 = j.cwiseProduct(body_rate).norm();
@@ -194,8 +195,8 @@ TEST_P(BothModels, ClosedLoopAgreesWithFineRk4) {
       worst = std::max(worst, (Vector3d(row.x, row.y, row.z) - expected[i]).norm());
     }
     std::printf("%s, reinit %d: max |p - p_rk4| = %.3e m, %.2f steps/tick\n",
-                GetParam() == PlantModel::kRigidBody ? "rigid body" : "reduced", int(reinit),
-                worst, r.statistics.steps_per_tick());
+                GetParam() == PlantModel::kRigidBody ? "rigid body" : "reduced", int(reinit), worst,
+                r.statistics.steps_per_tick());
     if (reinit == default_reinit) {
       EXPECT_LT(worst, 1e-6);  // the other choice is printed only
     }
@@ -225,7 +226,8 @@ TEST(SimulatorEvents, TimedAttachChangesMassExactlyAtItsTime) {
               event_time);
   EXPECT_NEAR(located, event_time, 1e-9);
   // The logged mass switches between the ticks around the event.
-  for (const LogRow& row : r.log) EXPECT_EQ(row.mass, row.time < event_time ? 1.0 : 1.2);
+  for (const LogRow& row : r.log)
+    EXPECT_EQ(row.mass, row.time < event_time ? 1.0 : 1.2);
   ASSERT_EQ(r.phases.size(), 2U);
   EXPECT_EQ(r.phases[1].label, "pickup");
   EXPECT_EQ(r.phases[1].start_time, event_time);
@@ -240,8 +242,8 @@ TEST(SimulatorEvents, DetachRestoresTheOriginalParameters) {
   detach.time = 0.6;
   detach.action = PayloadEvent::Action::kDetach;
   c.events = {attach, detach};
-  const RunResult r =
-      run(c, std::make_unique<ConstantWrenchController>(9.8), std::make_shared<ConstantReference>());
+  const RunResult r = run(c, std::make_unique<ConstantWrenchController>(9.8),
+                          std::make_shared<ConstantReference>());
   ASSERT_EQ(r.events.size(), 2U);
   const LogRow& during = r.log[250];  // t = 0.5
   EXPECT_NEAR(during.mass, 1.137, 1e-15);
@@ -296,9 +298,9 @@ TEST(SimulatorModes, SampledConvergesToContinuousAsRateGrows) {
     double worst = 0.0;
     for (std::size_t i = 0; i < r.log.size(); ++i) {
       ASSERT_NEAR(r.log[i].time, continuous.log[i].time, 1e-12);
-      worst = std::max(worst, std::hypot(r.log[i].x - continuous.log[i].x,
-                                         r.log[i].y - continuous.log[i].y,
-                                         r.log[i].z - continuous.log[i].z));
+      worst = std::max(
+          worst, std::hypot(r.log[i].x - continuous.log[i].x, r.log[i].y - continuous.log[i].y,
+                            r.log[i].z - continuous.log[i].z));
     }
     std::printf("sampled %6.0f Hz: max |p - p_continuous| = %.3e m\n", rate, worst);
     EXPECT_LT(worst, previous);
@@ -366,9 +368,9 @@ TEST(SimulatorSetup, RejectsMissingPiecesAndBadConfig) {
   EXPECT_THROW(Simulator(c, nullptr, std::make_shared<ConstantReference>()), InvalidArgument);
   EXPECT_THROW(Simulator(c, std::make_unique<PdHoverController>(), nullptr), InvalidArgument);
   c.sensors.velocity = VelocitySource::kEstimator;
-  EXPECT_THROW(Simulator(c, std::make_unique<PdHoverController>(),
-                         std::make_shared<ConstantReference>()),
-               InvalidArgument);
+  EXPECT_THROW(
+      Simulator(c, std::make_unique<PdHoverController>(), std::make_shared<ConstantReference>()),
+      InvalidArgument);
   c = SimulationConfig{};
   c.settings.duration_s = -1.0;
   try {

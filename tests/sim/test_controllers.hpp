@@ -29,8 +29,7 @@ class WavyReference final : public Reference {
     const double w = 1.3;
     f.position = Vector3d(0.4 * std::sin(w * t), 0.3 * (1.0 - std::cos(w * t)), 0.5 + 0.1 * t);
     f.velocity = Vector3d(0.4 * w * std::cos(w * t), 0.3 * w * std::sin(w * t), 0.1);
-    f.acceleration =
-        Vector3d(-0.4 * w * w * std::sin(w * t), 0.3 * w * w * std::cos(w * t), 0.0);
+    f.acceleration = Vector3d(-0.4 * w * w * std::sin(w * t), 0.3 * w * w * std::cos(w * t), 0.0);
     f.yaw = 0.2 * std::sin(0.5 * t);
     f.yaw_rate = 0.1 * std::cos(0.5 * t);
     f.yaw_acceleration = -0.05 * std::sin(0.5 * t);
@@ -101,7 +100,8 @@ class PdHoverController final : public Controller {
     const Vector3d e = ref.position - s.position;
     const Vector3d ev = ref.velocity - s.velocity;
     Vector3d a = ref.acceleration + g.kp * e + g.kd * ev;
-    a[2] = ref.acceleration[2] + g.feedback_sign * (g.kp * e[2] + g.kd * ev[2]) + g.ki * internal[0];
+    a[2] =
+        ref.acceleration[2] + g.feedback_sign * (g.kp * e[2] + g.kd * ev[2]) + g.ki * internal[0];
     const double c = std::cos(s.euler[2]), sn = std::sin(s.euler[2]);
     const double ax = c * a[0] + sn * a[1], ay = -sn * a[0] + c * a[1];
     const Vector3d att_ref(-ay / g.gravity, ax / g.gravity, ref.yaw);

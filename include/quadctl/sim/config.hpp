@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "quadctl/control/adaptive_backstepping.hpp"
+#include "quadctl/control/baseline_controller.hpp"
 #include "quadctl/core/error.hpp"
 #include "quadctl/core/types.hpp"
 #include "quadctl/model/params.hpp"
@@ -42,19 +44,25 @@ struct VehicleConfig {
 #endif
 };
 
-/// Which controller runs the vehicle.
+/// Which controller runs the vehicle. (The motor-speed-input controller of Section 3.3 joins as
+/// one more value and one adapter in controller_adapters.hpp.)
 enum class ControllerKind : std::uint8_t {
   kAdaptiveBackstepping,  ///< Theorem 1 torque-input adaptive controller (the default)
-  kAdaptiveMotorSpeed,    ///< Section 3.3 motor-speed-input adaptive controller
   kBaseline,              ///< non-adaptive comparison controller, eqs (65)-(66)
 };
 
-/// Controller choice and the controller's own (nominal) knowledge of the vehicle. Gains and
-/// adaptation options are the control layer's parameter structs; the scenario loader fills them.
+/// Controller choice with the control layer's own configuration structs, and what the
+/// controller knows of the vehicle (its nominal model lives in those structs).
 struct ControllerConfig {
   ControllerKind kind = ControllerKind::kAdaptiveBackstepping;
-  /// What the controller believes (initial estimates / fixed model of the baseline).
-  RigidBodyParamsd nominal_body;
+  /// Gains, adaptation and nominal model of the adaptive controller (default: robust preset).
+  AdaptiveBacksteppingConfigd adaptive;
+  /// Gains and fixed model of the baseline.
+  BaselineConfig<double> baseline;
+  /// Initial estimates of the adaptive controller. When `use_initial_estimates` is false the
+  /// estimates start at `adaptive.nominal`.
+  bool use_initial_estimates = false;
+  RigidBodyParamsd initial_estimates;
   /// Rotor coefficients the onboard allocator uses to turn a wrench command into motor speeds
   /// (the true ones are VehicleConfig::rotor). Defaults equal the true defaults.
   RotorParamsd nominal_rotor;

@@ -6,6 +6,7 @@
 
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
+#include "quadctl/model/params.hpp"
 #include "quadctl/model/state.hpp"
 #include "quadctl/trajectory/flat_output.hpp"
 
@@ -59,6 +60,11 @@ class Controller {
 
   /// Short name for logs ("adaptive_backstepping", "baseline", ...).
   virtual const char* name() const noexcept = 0;
+
+  /// The true parameters, for diagnostics only (the Lyapunov function's parameter-error terms
+  /// need them). Called at the start and after every payload event. The control law must not
+  /// read them.
+  virtual void set_true_parameters(const RigidBodyParamsd& /*truth*/) noexcept {}
 
   /// Restore the initial internal state (estimates at their initial values, filters at rest,
   /// initialised from the first measurement and reference).

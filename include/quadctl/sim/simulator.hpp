@@ -89,7 +89,7 @@ struct RunResult {
   std::vector<PhaseSummary> phases;
   std::vector<EventRecord> events;
   RunStatistics statistics;
-  std::vector<LogRow> log;  ///< kept when Simulator::run(true); otherwise empty
+  std::vector<LogRow> log;                   ///< kept when Simulator::run(true); otherwise empty
   std::vector<SensorSample> sensor_samples;  ///< when OutputConfig::record_sensor_samples
   double end_time = 0.0;
 };

@@ -1,0 +1,144 @@
+// Adapters from the control layer's controllers to sim::Controller. Header-only (no SUNDIALS):
+// wrap a configured controller object to simulate it.
+#pragma once
+
+#include <algorithm>
+
+#include "quadctl/control/adaptive_backstepping.hpp"
+#include "quadctl/control/baseline_controller.hpp"
+#include "quadctl/control/lyapunov.hpp"
+#include "quadctl/sim/controller.hpp"
+
+namespace quadctl::sim {
+
+/// Theorem 1's adaptive controller (torque input). Internal state = estimates and command-filter
+/// states, ControllerState::kStateSize values.
+class AdaptiveBacksteppingAdapter final : public Controller {
+ public:
+  using Inner = AdaptiveBacksteppingControllerd;
+  using InternalState = Inner::InternalState;
+
+  /// `initial` are the estimates reset() starts from (clamped into the projection bounds).
+  explicit AdaptiveBacksteppingAdapter(const Inner::Config& config,
+                                       const CoefficientEstimatesd& initial)
+      : controller_(config),
+        initial_(initial),
+        truth_(CoefficientEstimatesd::from_params(config.nominal)) {}
+  explicit AdaptiveBacksteppingAdapter(const Inner::Config& config = Inner::Config{})
+      : AdaptiveBacksteppingAdapter(config, CoefficientEstimatesd::from_params(config.nominal)) {}
+
+  const char* name() const noexcept override { return "adaptive_backstepping"; }
+  const Inner& controller() const noexcept { return controller_; }
+
+  void set_true_parameters(const RigidBodyParamsd& truth) noexcept override {
+    truth_ = CoefficientEstimatesd::from_params(truth);
+  }
+  void reset(const Measurement& measured, const FlatOutputd& reference) noexcept override {
+    controller_.reset(initial_, measured.state, reference);
+  }
+  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
+                     double dt) noexcept override {
+    const InternalState before = controller_.state();
+    return convert(controller_.step(measured.state, reference, dt), before);
+  }
+  std::size_t internal_state_size() const noexcept override {
+    return std::size_t(Inner::kStateSize);
+  }
+  void get_internal_state(double* out) const noexcept override {
+    Eigen::Map<Inner::StateVector> packed(out);
+    packed = controller_.state().to_vector();
+  }
+  void set_internal_state(const double* in) noexcept override {
+    controller_.set_state(InternalState::from_vector(Eigen::Map<const Inner::StateVector>(in)));
+  }
+  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
+                        const double* internal) const noexcept override {
+    const InternalState s =
+        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
+    return convert(controller_.compute(measured.state, reference, s), s);
+  }
+  void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
+                           const double* internal, double* rate) const noexcept override {
+    const InternalState s =
+        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
+    Eigen::Map<Inner::StateVector> packed(rate);
+    packed = controller_.adaptation_rate(measured.state, reference, s);
+  }
+
+ private:
+  ControlOutput convert(const Inner::Result& r, const InternalState& used) const noexcept {
+    ControlOutput out;
+    out.kind = ControlOutput::Kind::kWrench;
+    out.wrench = r.command;
+    out.report = r.report;
+    ControlDiagnostics& d = out.diagnostics;
+    const TrackingErrors<double>& e = r.diagnostics.errors;
+    d.e1 = e.e1;
+    d.e2 = e.e2;
+    d.e3 = e.e3(), d.e4 = e.e4(), d.e5 = e.e5(), d.e6 = e.e6(), d.e7 = e.e7(), d.e8 = e.e8();
+    d.roll_ref = r.diagnostics.attitude.angle[0];
+    d.pitch_ref = r.diagnostics.attitude.angle[1];
+    d.roll_rate_ref = r.diagnostics.attitude.rate[0];
+    d.pitch_rate_ref = r.diagnostics.attitude.rate[1];
+    d.estimates.mass = used.estimates.thrust;
+    d.estimates.inertia = used.estimates.torque;
+    d.estimates.rho = used.estimates.coupling;
+    // V = V2 + V4 + V6 + V8 and W (control/lyapunov.hpp) against the true coefficients.
+    const auto& config = controller_.config();
+    const LyapunovTerms<double> v =
+        lyapunov_terms(e, used.estimates, truth_, config.gains, config.adaptation);
+    d.lyapunov_v = v.total();
+    d.lyapunov_w = v.dissipation();
+    return out;
+  }
+
+  Inner controller_;
+  CoefficientEstimatesd initial_;
+  CoefficientEstimatesd truth_;
+};
+
+/// The non-adaptive baseline, eqs (65)-(66). Stateless; its "estimates" are its fixed model.
+class BaselineAdapter final : public Controller {
+ public:
+  using Inner = BaselineControllerd;
+  explicit BaselineAdapter(const Inner::Config& config = Inner::Config{}) : controller_(config) {}
+
+  const char* name() const noexcept override { return "baseline"; }
+  void reset(const Measurement&, const FlatOutputd&) noexcept override {}
+  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
+                     double dt) noexcept override {
+    return convert(controller_.step(measured.state, reference, dt), measured, reference);
+  }
+  std::size_t internal_state_size() const noexcept override { return 0; }
+  void get_internal_state(double*) const noexcept override {}
+  void set_internal_state(const double*) noexcept override {}
+  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
+                        const double*) const noexcept override {
+    return convert(controller_.compute(measured.state, reference), measured, reference);
+  }
+  void internal_state_rate(const Measurement&, const FlatOutputd&, const double*,
+                           double*) const noexcept override {}
+
+ private:
+  ControlOutput convert(const Inner::Result& r, const Measurement& measured,
+                        const FlatOutputd& reference) const noexcept {
+    ControlOutput out;
+    out.kind = ControlOutput::Kind::kWrench;
+    out.wrench = r.command;
+    out.report = r.report;
+    ControlDiagnostics& d = out.diagnostics;
+    d.e1 = r.position_error;                              // eta - eta_d
+    d.e2 = measured.state.velocity - reference.velocity;  // e1_dot (no e2 in (65))
+    d.e3 = r.rotation_error[0], d.e5 = r.rotation_error[1], d.e7 = r.rotation_error[2];
+    d.e4 = r.rate_error[0], d.e6 = r.rate_error[1], d.e8 = r.rate_error[2];
+    const auto& nominal = controller_.config().nominal;
+    d.estimates.mass = nominal.mass;
+    d.estimates.inertia = nominal.inertia;
+    d.estimates.rho = nominal.rho();
+    return out;
+  }
+
+  Inner controller_;
+};
+
+}  // namespace quadctl::sim

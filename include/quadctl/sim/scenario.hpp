@@ -1,0 +1,31 @@
+// Building a simulation from its plain configuration: the controller and reference it names,
+// and the paper's Section 4 pick-up scenario as a ready configuration.
+#pragma once
+
+#include <memory>
+
+#include "quadctl/sim/config.hpp"
+#include "quadctl/sim/controller.hpp"
+#include "quadctl/sim/simulator.hpp"
+
+namespace quadctl::sim {
+
+/// The controller `config.kind` names, configured from `config` (throws InvalidArgument).
+std::unique_ptr<Controller> make_controller(const ControllerConfig& config);
+
+/// Hover: a constant reference. Waypoints: minimum snap through the positions and velocities
+/// (acceleration and jerk zero at the first and last waypoint), yaw minimum jerk with zero rate
+/// and acceleration at each yaw waypoint (yaw 0 throughout when none are given). Throws
+/// InvalidArgument naming the waypoint field.
+std::shared_ptr<const Reference> make_reference(const ReferenceConfig& config);
+
+/// A Simulator with make_controller(config.controller) and make_reference(config.reference).
+Simulator make_simulator(const SimulationConfig& config);
+
+/// The paper's Section 4 scenario (paper-notes): full rigid-body model, m = 1 kg, the waypoint
+/// trajectory over 35 s, a 0.2 kg payload (no inertia) attached at t = 10 s unknown to the
+/// controller, controller at 500 Hz, default (robust) adaptive controller starting from
+/// mass 0.8 kg and inertia 0.5 x true, rotors within [0, 2.5 x hover thrust], ideal sensors.
+SimulationConfig paper_section4_scenario();
+
+}  // namespace quadctl::sim
