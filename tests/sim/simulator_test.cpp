@@ -184,9 +184,9 @@ TEST_P(BothModels, ClosedLoopAgreesWithFineRk4) {
   c.vehicle.initial_state.euler = Vector3d(0.1, -0.05, 0.2);
   auto reference = std::make_shared<WavyReference>();
   const std::vector<Vector3d> expected = rk4_reference(GetParam(), c, *reference);
-  const bool default_reinit = c.settings.solver.reinit_each_tick;
-  for (bool reinit : {default_reinit, !default_reinit}) {
-    c.settings.solver.reinit_each_tick = reinit;
+  // The defaults and the precise() preset (restart at each tick, rtol = atol = 1e-10).
+  for (bool precise : {false, true}) {
+    c.settings.solver = precise ? SolverSettings::precise() : SolverSettings{};
     const RunResult r = run(c, std::make_unique<PdHoverController>(), reference);
     ASSERT_EQ(r.log.size(), expected.size());
     double worst = 0.0;
@@ -194,12 +194,11 @@ TEST_P(BothModels, ClosedLoopAgreesWithFineRk4) {
       const LogRow& row = r.log[i];
       worst = std::max(worst, (Vector3d(row.x, row.y, row.z) - expected[i]).norm());
     }
-    std::printf("%s, reinit %d: max |p - p_rk4| = %.3e m, %.2f steps/tick\n",
-                GetParam() == PlantModel::kRigidBody ? "rigid body" : "reduced", int(reinit), worst,
-                r.statistics.steps_per_tick());
-    if (reinit == default_reinit) {
-      EXPECT_LT(worst, 1e-6);  // the other choice is printed only
-    }
+    std::printf("%s, %s: max |p - p_rk4| = %.3e m, %.2f steps/tick\n",
+                GetParam() == PlantModel::kRigidBody ? "rigid body" : "reduced",
+                precise ? "precise" : "defaults", worst, r.statistics.steps_per_tick());
+    // Defaults: far below millimetre tracking errors; precise: the verification bound.
+    EXPECT_LT(worst, precise ? 1e-6 : 2e-5);
   }
 }
 

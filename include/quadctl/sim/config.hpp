@@ -199,15 +199,28 @@ enum class Integrator : std::uint8_t {
 
 struct SolverSettings {
   Integrator method = Integrator::kAdams;
-  /// Defaults measured in docs/simulator.md: position error vs a 1e-5 s RK4 reference far below
-  /// the millimetre tracking errors studied.
+  /// Defaults chosen by measurement (docs/simulator.md, "Tolerances"): on the Section 4 scenario
+  /// at 500 Hz the position deviates <= 12 um from a rtol = atol = 1e-12 run (tracking errors:
+  /// 0.45 mm RMS, 24 mm max) at ~1.2 CVODE steps per tick. Use precise() for verification.
   double relative_tolerance = 1e-8;
-  double absolute_tolerance = 1e-9;
-  /// Sampled mode: CVodeReInit at every control tick (the right-hand side jumps there). When false
-  /// the stop time is still set per segment but the multistep history is kept.
-  bool reinit_each_tick = true;
+  double absolute_tolerance = 1e-8;
+  /// Sampled mode: CVodeReInit after every tick whose command changed (the right-hand side jumps
+  /// there; a restart begins again at order 1). When false the stop time is still set per segment
+  /// and CVODE's error test alone handles the jump: measured 2.5-3x cheaper at equal or better
+  /// accuracy for the default tolerances, so it is the default.
+  bool reinit_each_tick = false;
   long max_steps_per_segment = 20000;  ///< CVodeSetMaxNumSteps
   double max_step_s = 0.0;             ///< CVodeSetMaxStep; 0 = unlimited
+
+  /// Verification setting: restart at every command change, rtol = atol = 1e-10 (about 3x the
+  /// default cost; 12 nm from the tight run on Section 4, <= 1e-6 m from a 1e-5 s RK4 reference).
+  static SolverSettings precise() noexcept {
+    SolverSettings s;
+    s.relative_tolerance = 1e-10;
+    s.absolute_tolerance = 1e-10;
+    s.reinit_each_tick = true;
+    return s;
+  }
 
   ValidationError check() const noexcept;
 };
