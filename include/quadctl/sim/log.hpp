@@ -30,8 +30,8 @@ struct LogRow {
   double ax_ref = 0, ay_ref = 0, az_ref = 0;
   double psi_ref = 0, psi_dot_ref = 0;
   double phi_ref = 0, theta_ref = 0, phi_dot_ref = 0, theta_dot_ref = 0;
-  // Backstepping errors (controller's definitions): e1 = eta_d - eta, e2 velocity-like error,
-  // e3..e8 roll, roll-rate, pitch, pitch-rate, yaw, yaw-rate errors.
+  // Backstepping errors as the controller defines them: e1 = eta - eta_d, e2 = e1_dot + k1 e1,
+  // e3..e8 roll, roll-rate, pitch, pitch-rate, yaw, yaw-rate errors (baseline: see the docs).
   double e1_x = 0, e1_y = 0, e1_z = 0;
   double e2_x = 0, e2_y = 0, e2_z = 0;
   double e3 = 0, e4 = 0, e5 = 0, e6 = 0, e7 = 0, e8 = 0;
