@@ -202,6 +202,77 @@ TEST_P(BothModels, ClosedLoopAgreesWithFineRk4) {
   }
 }
 
+TEST(SimulatorDisturbances, ConstantWindAndGustMatchClosedForms) {
+  SimulationConfig c = base_config(PlantModel::kRigidBody, 2.0);
+  c.wind.kind = WindConfig::Kind::kConstant;
+  c.wind.force = Vector3d(0.3, -0.1, 0.0);
+  const double hover = c.vehicle.body.mass * c.vehicle.body.gravity;
+  RunResult r = run(c, std::make_unique<ConstantWrenchController>(hover));
+  // x = F t^2 / (2 m).
+  EXPECT_NEAR(r.log.back().x, 0.5 * 0.3 * 4.0, 1e-6);
+  EXPECT_NEAR(r.log.back().y, -0.5 * 0.1 * 4.0, 1e-6);
+  // A (1 - cos) gust on [0.5, 1.3] s adds F * duration / 2 / m of velocity.
+  c.wind.kind = WindConfig::Kind::kGust;
+  c.wind.gust_start_s = 0.5;
+  c.wind.gust_duration_s = 0.8;
+  r = run(c, std::make_unique<ConstantWrenchController>(hover));
+  EXPECT_NEAR(r.log.back().vx, 0.3 * 0.4, 1e-7);
+  EXPECT_EQ(r.log[200].vx, 0.0);  // t = 0.4 s: before the gust
+}
+
+/// Thrust T1 for the first `switch_tick` ticks, then T2: a step in the commanded motor speeds.
+class ThrustStepController final : public Controller {
+ public:
+  ThrustStepController(double t1, double t2, long switch_tick)
+      : t1_(t1), t2_(t2), switch_tick_(switch_tick) {}
+  const char* name() const noexcept override { return "thrust_step"; }
+  void reset(const Measurement&, const FlatOutputd&) noexcept override { ticks_ = 0; }
+  ControlOutput step(const Measurement&, const FlatOutputd&, double) noexcept override {
+    ControlOutput out;
+    out.wrench.thrust = ticks_++ < switch_tick_ ? t1_ : t2_;
+    return out;
+  }
+  std::size_t internal_state_size() const noexcept override { return 0; }
+  void get_internal_state(double*) const noexcept override {}
+  void set_internal_state(const double*) noexcept override {}
+  ControlOutput compute(const Measurement&, const FlatOutputd&,
+                        const double*) const noexcept override {
+    return {};
+  }
+  void internal_state_rate(const Measurement&, const FlatOutputd&, const double*,
+                           double*) const noexcept override {}
+
+ private:
+  double t1_, t2_;
+  long switch_tick_, ticks_ = 0;
+};
+
+TEST(SimulatorMotors, FirstOrderMotorLagAndSpeedLimit) {
+  SimulationConfig c = base_config(PlantModel::kRigidBody, 1.0);
+  c.vehicle.rotor.time_constant = 0.05;
+  c.settings.solver = SolverSettings::precise();
+  const RotorParamsd& rotor = c.vehicle.rotor;
+  const double t1 = 9.8, t2 = 12.0;
+  const double w1 = std::sqrt(t1 / (4 * rotor.thrust_coefficient));
+  const double w2 = std::sqrt(t2 / (4 * rotor.thrust_coefficient));
+  RunResult r = run(c, std::make_unique<ThrustStepController>(t1, t2, 250));  // switch at 0.5 s
+  double worst = 0.0;
+  for (const LogRow& row : r.log) {
+    const double expected =
+        row.time <= 0.5 ? w1 : w2 + (w1 - w2) * std::exp(-(row.time - 0.5) / 0.05);
+    worst = std::max(worst, std::abs(row.w1 - expected));
+    EXPECT_EQ(row.w1, row.w3);
+  }
+  std::printf("motor lag: max |w - closed form| = %.2e rpm\n", worst);
+  EXPECT_LT(worst, 1e-3);  // rpm, of ~4500
+  EXPECT_NEAR(r.log.back().thrust, t2, 1e-3);
+  // Above the limit the motors settle at max_speed.
+  r = run(c, std::make_unique<ThrustStepController>(t1, 40.0, 250));
+  const double target = rotor.max_speed;
+  EXPECT_NEAR(r.log.back().w2, target + (w1 - target) * std::exp(-0.5 / 0.05), 1e-3);
+  EXPECT_EQ(r.log.back().saturated, 1.0);
+}
+
 // --- events ------------------------------------------------------------------------------------
 
 TEST(SimulatorEvents, TimedAttachChangesMassExactlyAtItsTime) {
