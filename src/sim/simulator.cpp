@@ -470,6 +470,7 @@ void Simulator::Impl::apply_event(int index, double t, RunResult& result) {
   record.action = e.action;
   record.label = e.label;
   record.mass_before = body_.mass;
+  close_phase(t);  // with the parameters the phase had
   if (e.action == PayloadEvent::Action::kAttach) {
     attached_.push_back(e.payload);
   } else if (!attached_.empty()) {
@@ -485,7 +486,6 @@ void Simulator::Impl::apply_event(int index, double t, RunResult& result) {
   // No momentum jump: position, velocity, attitude and body rates are continuous (the payload
   // moves with the vehicle at the instant of capture/release); see docs/simulator.md.
   result.events.push_back(record);
-  close_phase(t);
   ++phase_;
   open_phase(t, e.label.empty() ? (e.action == PayloadEvent::Action::kAttach ? "attach" : "detach")
                                 : e.label);

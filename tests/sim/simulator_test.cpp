@@ -301,6 +301,8 @@ TEST(SimulatorEvents, TimedAttachChangesMassExactlyAtItsTime) {
   ASSERT_EQ(r.phases.size(), 2U);
   EXPECT_EQ(r.phases[1].label, "pickup");
   EXPECT_EQ(r.phases[1].start_time, event_time);
+  EXPECT_EQ(r.phases[0].true_mass, 1.0);
+  EXPECT_EQ(r.phases[1].true_mass, 1.2);
 }
 
 TEST(SimulatorEvents, DetachRestoresTheOriginalParameters) {
