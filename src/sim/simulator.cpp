@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <utility>
@@ -296,8 +297,10 @@ class Simulator::Impl {
       std::rethrow_exception(e);
     }
     if (flag < 0) {
-      const char* name = CVodeGetReturnFlagName(long(flag));
+      // CVodeGetReturnFlagName returns a malloc'ed string the caller owns.
+      char* name = CVodeGetReturnFlagName(long(flag));
       std::string flag_name = name != nullptr ? name : "CV_UNKNOWN";
+      std::free(name);
       std::string detail = std::string(call);
       if (last_message_[0] != '\0') detail += std::string(" ") + last_message_;
       throw SimulationError(flag, flag_name, t, detail);

@@ -200,8 +200,8 @@ enum class Integrator : std::uint8_t {
 struct SolverSettings {
   Integrator method = Integrator::kAdams;
   /// Defaults chosen by measurement (docs/simulator.md, "Tolerances"): on the Section 4 scenario
-  /// at 500 Hz the position deviates <= 12 um from a rtol = atol = 1e-12 run (tracking errors:
-  /// 0.45 mm RMS, 24 mm max) at ~1.2 CVODE steps per tick. Use precise() for verification.
+  /// at 500 Hz the position stays within 3.1 um of a rtol = atol = 1e-12 run (tracking errors:
+  /// 0.45 mm RMS, 12.7 mm max) at ~1.2 CVODE steps per tick. Use precise() for verification.
   double relative_tolerance = 1e-8;
   double absolute_tolerance = 1e-8;
   /// Sampled mode: CVodeReInit after every tick whose command changed (the right-hand side jumps
