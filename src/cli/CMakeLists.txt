@@ -1,0 +1,8 @@
+# quadctl-sim: the command-line tool (scenario file -> simulation -> CSV log and summary).
+find_package(CLI11 2.1 REQUIRED CONFIG)
+
+add_executable(quadctl_sim_cli main.cpp)
+set_target_properties(quadctl_sim_cli PROPERTIES OUTPUT_NAME quadctl-sim)
+target_link_libraries(quadctl_sim_cli PRIVATE quadctl_dev quadctl::sim CLI11::CLI11)
+
+install(TARGETS quadctl_sim_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
