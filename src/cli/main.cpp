@@ -20,7 +20,7 @@
 
 #include "quadctl/core/error.hpp"
 #include "quadctl/sim/log.hpp"
-#include "quadctl/sim/scenario.hpp"
+#include "quadctl/sim/scenario_file.hpp"
 #include "quadctl/sim/simulator.hpp"
 
 namespace {

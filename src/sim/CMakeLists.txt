@@ -36,8 +36,8 @@ export(EXPORT quadctlSimTargets NAMESPACE quadctl::
   FILE ${PROJECT_BINARY_DIR}/quadctlSimTargets.cmake)
 
 # --- Scenario files (issue 7) -------------------------------------------------------------------
-# YAML scenario loading (src/sim/scenario.cpp). yaml-cpp stays PRIVATE: include/quadctl/sim/
-# scenario.hpp mentions no YAML type. Debian's yaml-cpp 0.7 config exports the target `yaml-cpp`.
+# YAML scenario loading (src/sim/scenario_file.cpp). yaml-cpp stays PRIVATE: include/quadctl/sim/
+# scenario_file.hpp mentions no YAML type. Debian's yaml-cpp 0.7 config exports the target `yaml-cpp`.
 find_package(yaml-cpp 0.6 REQUIRED CONFIG)
-target_sources(quadctl_sim PRIVATE scenario.cpp)
+target_sources(quadctl_sim PRIVATE scenario_file.cpp)
 target_link_libraries(quadctl_sim PRIVATE yaml-cpp)

@@ -6,7 +6,7 @@
 // core/error.hpp's ValidationError::within() truncates long paths on purpose; once inlined here
 // GCC 12's -Wformat-truncation may flag that snprintf. Silenced for this file only.
 #pragma GCC diagnostic ignored "-Wformat-truncation"
-#include "quadctl/sim/scenario.hpp"
+#include "quadctl/sim/scenario_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -1184,14 +1184,18 @@ void apply_override(YAML::Node& root, const Override& o) {
   }
 }
 
-Scenario interpret(YAML::Node root, const std::string& source, const std::string& default_name,
-                   const std::vector<Override>& overrides) {
+std::vector<Override> apply_overrides(YAML::Node& root, const std::vector<Override>& overrides) {
   std::vector<Override> normalised = overrides;
   for (Override& o : normalised) {
     o.key_path = normalise_key_path(split_key_path(o.key_path));
     apply_override(root, o);
   }
-  const Reader r(source, normalised);
+  return normalised;
+}
+
+Scenario interpret(YAML::Node root, const std::string& source, const std::string& default_name,
+                   const std::vector<Override>& overrides) {
+  const Reader r(source, apply_overrides(root, overrides));
   if (!root.IsDefined() || root.IsNull()) {
     throw ScenarioError(source, 0, 0, "",
                         "the document is empty (expected a mapping with at least `vehicle`, "
@@ -1270,7 +1274,8 @@ Scenario load_scenario_string(const std::string& text, const std::string& source
                    overrides);
 }
 
-Scenario load_scenario_file(const std::string& path, const std::vector<Override>& overrides) {
+namespace {
+std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path, 0, 0, "", "cannot open the file for reading");
   std::ostringstream buffer;
@@ -1281,7 +1286,61 @@ Scenario load_scenario_file(const std::string& path, const std::vector<Override>
   if (text.size() > kMaxFileBytes) {
     throw ScenarioError(path, 0, 0, "", "the file is larger than 16 MiB; not a scenario");
   }
-  return interpret(parse_document(text, path), path, file_stem(path), overrides);
+  return text;
+}
+}  // namespace
+
+Scenario load_scenario_file(const std::string& path, const std::vector<Override>& overrides) {
+  return interpret(parse_document(read_file(path), path), path, file_stem(path), overrides);
+}
+
+ReferenceDocument load_reference_file(const std::string& path,
+                                      const std::vector<Override>& overrides) {
+  YAML::Node root = parse_document(read_file(path), path);
+  ReferenceDocument doc;
+  doc.source = path;
+  bool full = false;
+  if (root.IsMap()) {
+    for (const char* key : {"vehicle", "controller", "sensors", "events", "wind", "output"}) {
+      if (root[key]) full = true;
+    }
+  }
+  if (full) {
+    const Scenario s = interpret(root, path, file_stem(path), overrides);
+    doc.name = s.name;
+    doc.reference = s.reference;
+    doc.has_span = true;
+    doc.start_time = s.simulation.settings.start_time_s;
+    doc.end_time = doc.start_time + s.simulation.settings.duration_s;
+    return doc;
+  }
+  const Reader r(path, apply_overrides(root, overrides));
+  if (!root.IsDefined() || root.IsNull()) {
+    throw ScenarioError(path, 0, 0, "", "the document is empty (expected a `reference` section)");
+  }
+  const Map top(r, root, "", {"name", "description", "reference", "simulation"});
+  doc.name = top.has("name") ? r.string(top["name"], "name") : file_stem(path);
+  if (top.has("description")) r.string(top["description"], "description");
+  ReferenceConfig unused;
+  read_reference(Map(r, top.required("reference", "the `reference` section"), "reference",
+                     {"type", "position", "yaw", "waypoints", "yaw_rest_at_waypoints",
+                      "position_order", "yaw_order", "center", "radius", "angular_rate", "phase",
+                      "start_altitude", "altitude", "climb_start", "climb_duration"}),
+                 doc.reference, unused);
+  if (top.has("simulation")) {
+    SimulationSettings settings;
+    read_settings(Map(r, top["simulation"], "simulation",
+                      {"mode", "control_rate", "start_time", "duration", "seed", "solver"}),
+                  settings);
+    doc.has_span = true;
+    doc.start_time = settings.start_time_s;
+    doc.end_time = settings.start_time_s + settings.duration_s;
+  } else if (doc.reference.kind == ReferenceSpec::Kind::kWaypoints) {
+    doc.has_span = true;
+    doc.start_time = doc.reference.start_time();
+    doc.end_time = doc.reference.end_time();
+  }
+  return doc;
 }
 
 namespace {
@@ -1309,7 +1368,11 @@ class TrajectoryReference final : public Reference {
 }  // namespace
 
 std::shared_ptr<const Reference> make_reference(const Scenario& scenario) {
-  const ReferenceSpec& ref = scenario.reference;
+  return make_reference(scenario.reference, scenario.source);
+}
+
+std::shared_ptr<const Reference> make_reference(const ReferenceSpec& ref,
+                                                const std::string& source) {
   switch (ref.kind) {
     case ReferenceSpec::Kind::kHover:
       return std::make_shared<AnalyticReference<HoverReference<double>>>(ref.hover);
@@ -1320,7 +1383,7 @@ std::shared_ptr<const Reference> make_reference(const Scenario& scenario) {
   }
   FlatTrajectory<double> trajectory;
   if (auto e = FlatTrajectory<double>::build(ref.waypoints, ref.yaw, ref.options, trajectory)) {
-    throw ScenarioError(scenario.source, 0, 0, "reference",
+    throw ScenarioError(source, 0, 0, "reference",
                         "the trajectory cannot be built: " + e.message());
   }
   return std::make_shared<TrajectoryReference>(std::move(trajectory));

@@ -102,6 +102,26 @@ Scenario load_scenario_file(const std::string& path, const std::vector<Override>
 Scenario load_scenario_string(const std::string& text, const std::string& source_name,
                               const std::vector<Override>& overrides = {});
 
+/// A reference on its own, for `quadctl-sim trajectory`: read from a full scenario file, or from
+/// a reference-only document with the top-level keys `name`, `description`, `reference` and
+/// optionally `simulation` (which gives the time span).
+struct ReferenceDocument {
+  std::string name;
+  std::string source;
+  ReferenceSpec reference;
+  bool has_span = false;  ///< a time span is known (simulation section or waypoints)
+  double start_time = 0.0, end_time = 0.0;  ///< [s] when has_span
+};
+
+/// Loads a reference document (see ReferenceDocument); same checks and errors as
+/// load_scenario_file().
+ReferenceDocument load_reference_file(const std::string& path,
+                                      const std::vector<Override>& overrides = {});
+
+/// Builds the reference of a ReferenceSpec.
+std::shared_ptr<const Reference> make_reference(const ReferenceSpec& reference,
+                                                const std::string& source);
+
 /// Builds the scenario's reference (solves the minimum-derivative problem for waypoints).
 /// Throws ScenarioError when the trajectory cannot be built.
 std::shared_ptr<const Reference> make_reference(const Scenario& scenario);
