@@ -115,7 +115,7 @@ int run_command(const std::string& scenario_path, const std::string& out_dir_opt
 
   if (!quiet) {
     std::cout << "scenario " << scenario.name << " (" << scenario.source << "), controller "
-              << scenario.controller.preset << "\n";
+              << scenario.preset << "\n";
     quadctl::sim::write_summary_table(std::cout, result);
     std::cout << "log:     " << csv_path << "\nsummary: " << summary_path << "\n";
   }

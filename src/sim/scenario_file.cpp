@@ -40,142 +40,6 @@ ScenarioError::ScenarioError(std::string source, int line, int column, std::stri
 
 namespace {
 
-// ---------------------------------------------------------------------------------------------
-// The control layer's controllers behind the simulator's Controller interface.
-
-bool controller_kind_available(ControllerKind kind) noexcept {
-  return kind == ControllerKind::kAdaptiveBackstepping || kind == ControllerKind::kBaseline;
-}
-
-EstimateSnapshot snapshot(const CoefficientEstimatesd& e) noexcept {
-  EstimateSnapshot s;
-  s.mass = e.thrust;
-  s.inertia = e.torque;
-  s.rho = e.coupling;
-  return s;
-}
-
-/// Theorem 1 torque-input controller. Internal state: estimates and command-filter states,
-/// packed as ControllerState::to_vector().
-class AdaptiveAdapter final : public Controller {
- public:
-  using Core = AdaptiveBacksteppingControllerd;
-  explicit AdaptiveAdapter(const AdaptiveBacksteppingConfigd& config) : core_(config) {}
-
-  const char* name() const noexcept override { return "adaptive_backstepping"; }
-  void reset(const Measurement& measured, const FlatOutputd& reference) noexcept override {
-    core_.reset(CoefficientEstimatesd::from_params(core_.config().nominal), measured.state,
-                reference);
-  }
-  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
-                     double dt) noexcept override {
-    const Core::InternalState before = core_.state();
-    return convert(core_.step(measured.state, reference, dt), before);
-  }
-  std::size_t internal_state_size() const noexcept override { return Core::kStateSize; }
-  void get_internal_state(double* out) const noexcept override {
-    const Core::StateVector v = core_.state().to_vector();
-    for (int i = 0; i < Core::kStateSize; ++i)
-      out[i] = v[i];
-  }
-  void set_internal_state(const double* in) noexcept override {
-    core_.set_state(Core::InternalState::from_vector(unpack(in)));
-  }
-  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
-                        const double* internal_state) const noexcept override {
-    const Core::InternalState s = Core::InternalState::from_vector(unpack(internal_state));
-    return convert(core_.compute(measured.state, reference, s), s);
-  }
-  void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
-                           const double* internal_state, double* rate) const noexcept override {
-    const Core::InternalState s = Core::InternalState::from_vector(unpack(internal_state));
-    const Core::StateVector r = core_.adaptation_rate(measured.state, reference, s);
-    for (int i = 0; i < Core::kStateSize; ++i)
-      rate[i] = r[i];
-  }
-
- private:
-  static Core::StateVector unpack(const double* in) noexcept {
-    Core::StateVector v;
-    for (int i = 0; i < Core::kStateSize; ++i)
-      v[i] = in[i];
-    return v;
-  }
-  static ControlOutput convert(const Core::Result& r, const Core::InternalState& s) noexcept {
-    ControlOutput out;
-    out.kind = ControlOutput::Kind::kWrench;
-    out.wrench = r.command;
-    out.report = r.report;
-    ControlDiagnostics& d = out.diagnostics;
-    const TrackingErrors<double>& e = r.diagnostics.errors;
-    d.e1 = e.e1;
-    d.e2 = e.e2;
-    d.e3 = e.e3();
-    d.e4 = e.e4();
-    d.e5 = e.e5();
-    d.e6 = e.e6();
-    d.e7 = e.e7();
-    d.e8 = e.e8();
-    d.roll_ref = r.diagnostics.attitude.angle[0];
-    d.pitch_ref = r.diagnostics.attitude.angle[1];
-    d.roll_rate_ref = r.diagnostics.attitude.rate[0];
-    d.pitch_rate_ref = r.diagnostics.attitude.rate[1];
-    d.estimates = snapshot(s.estimates);
-    return out;
-  }
-
-  Core core_;
-};
-
-/// The non-adaptive baseline, eqs (65)-(66); memoryless.
-class BaselineAdapter final : public Controller {
- public:
-  explicit BaselineAdapter(const BaselineConfig<double>& config) : core_(config) {}
-
-  const char* name() const noexcept override { return "baseline"; }
-  void reset(const Measurement&, const FlatOutputd&) noexcept override {}
-  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
-                     double dt) noexcept override {
-    return convert(core_.step(measured.state, reference, dt));
-  }
-  std::size_t internal_state_size() const noexcept override { return 0; }
-  void get_internal_state(double*) const noexcept override {}
-  void set_internal_state(const double*) noexcept override {}
-  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
-                        const double*) const noexcept override {
-    return convert(core_.compute(measured.state, reference));
-  }
-  void internal_state_rate(const Measurement&, const FlatOutputd&, const double*,
-                           double*) const noexcept override {}
-
- private:
-  ControlOutput convert(const BaselineResult<double>& r) const noexcept {
-    ControlOutput out;
-    out.kind = ControlOutput::Kind::kWrench;
-    out.wrench = r.command;
-    out.report = r.report;
-    out.diagnostics.e1 = r.position_error;
-    out.diagnostics.estimates.mass = core_.config().nominal.mass;
-    out.diagnostics.estimates.inertia = core_.config().nominal.inertia;
-    out.diagnostics.estimates.rho = core_.config().nominal.rho();
-    return out;
-  }
-
-  BaselineController<double> core_;
-};
-
-std::unique_ptr<Controller> make_controller_adapter(const ControllerSpec& spec) {
-  switch (spec.kind) {
-    case ControllerKind::kAdaptiveBackstepping:
-      return std::make_unique<AdaptiveAdapter>(spec.adaptive);
-    case ControllerKind::kBaseline:
-      return std::make_unique<BaselineAdapter>(spec.baseline);
-    case ControllerKind::kAdaptiveMotorSpeed:
-      break;
-  }
-  return nullptr;
-}
-
 // Limits that keep a scenario runnable in bounded time and memory (docs/scenario-format.md).
 constexpr double kMaxControlRateHz = 20000.0;  // ZOH rate
 constexpr double kMaxDurationS = 3600.0;
@@ -584,9 +448,8 @@ void read_factor_pair(const Map& m, const char* key, double& lower, double& uppe
   upper = m.reader().number(n[1], index_path(path, 1), Range::closed(1.0, 1000.0, "-"));
 }
 
-void read_adaptive(const Map& m, ControllerSpec& spec) {
+void read_adaptive(const Map& m, std::string& preset_name, AdaptiveBacksteppingConfig<double>& c) {
   const Reader& r = m.reader();
-  AdaptiveBacksteppingConfig<double>& c = spec.adaptive;
   if (m.has("preset")) {
     enum class Preset { kRobust, kPaperSimulation, kPaperExperiment };
     const Preset preset = r.choice<Preset>(m["preset"], m.path("preset"),
@@ -599,7 +462,7 @@ void read_adaptive(const Map& m, ControllerSpec& spec) {
             ? AdaptiveBacksteppingConfig<double>::paper_simulation()
             : AdaptiveBacksteppingConfig<double>::paper_experiment();
     c.nominal = nominal;
-    spec.preset = m["preset"].Scalar();
+    preset_name = m["preset"].Scalar();
   }
   if (m.has("thrust_law")) {
     c.thrust_law = r.choice<ThrustLaw>(
@@ -671,20 +534,19 @@ void read_limits(const Map& m, double& min_thrust, double& max_thrust, double& m
   }
 }
 
-void read_controller(const Map& m, const VehicleConfig& vehicle, ControllerSpec& spec,
+void read_controller(const Map& m, const VehicleConfig& vehicle, std::string& preset,
                      ControllerConfig& config) {
   const Reader& r = m.reader();
-  spec.kind = r.choice<ControllerKind>(
-      m.required("type", "`adaptive_backstepping`, `adaptive_motor_speed` or `baseline`"),
-      m.path("type"),
-      {{"adaptive_backstepping", ControllerKind::kAdaptiveBackstepping},
-       {"adaptive_motor_speed", ControllerKind::kAdaptiveMotorSpeed},
-       {"baseline", ControllerKind::kBaseline}});
-  if (spec.kind == ControllerKind::kAdaptiveMotorSpeed && !controller_kind_available(spec.kind)) {
-    r.fail(m["type"], m.path("type"),
-           "controller type `adaptive_motor_speed` is not available in this build (expected "
-           "`adaptive_backstepping` or `baseline`)");
+  const YAML::Node type = m.required("type", "`adaptive_backstepping` or `baseline`");
+  if (type.IsScalar() && type.Scalar() == "adaptive_motor_speed") {
+    r.fail(type, m.path("type"),
+           "controller type `adaptive_motor_speed` (Section 3.3) is not available in this build "
+           "yet (expected `adaptive_backstepping` or `baseline`)");
   }
+  config.kind =
+      r.choice<ControllerKind>(type, m.path("type"),
+                               {{"adaptive_backstepping", ControllerKind::kAdaptiveBackstepping},
+                                {"baseline", ControllerKind::kBaseline}});
 
   // The controller's model of the vehicle: by default what the vehicle is before any event.
   RigidBodyParamsd nominal = vehicle.body;
@@ -692,8 +554,6 @@ void read_controller(const Map& m, const VehicleConfig& vehicle, ControllerSpec&
     read_body(Map(r, m["nominal"], m.path("nominal"), {"mass", "inertia", "gravity"}), nominal,
               false);
   }
-  config.kind = spec.kind;
-  config.nominal_body = nominal;
   config.nominal_rotor = vehicle.rotor;
   if (m.has("rotor")) {
     read_rotor(Map(r, m["rotor"], m.path("rotor"),
@@ -702,18 +562,18 @@ void read_controller(const Map& m, const VehicleConfig& vehicle, ControllerSpec&
                config.nominal_rotor);
   }
 
-  const char* const adaptive_only[] = {"preset",         "thrust_law",     "attitude_reference",
-                                       "adaptation",     "bounds",         "projection",
-                                       "boundary_layer", "command_filter", "eq40_guard"};
-  if (spec.kind == ControllerKind::kBaseline) {
+  const char* const adaptive_only[] = {
+      "preset",     "thrust_law",     "attitude_reference", "adaptation", "bounds",
+      "projection", "boundary_layer", "command_filter",     "eq40_guard", "initial_estimates"};
+  if (config.kind == ControllerKind::kBaseline) {
     for (const char* key : adaptive_only) {
       m.forbid(key,
                "the baseline controller does not adapt (it uses `gains`, `nominal`, "
                "`limits`)");
     }
-    BaselineConfig<double>& b = spec.baseline;
+    BaselineConfig<double>& b = config.baseline;
     b.nominal = nominal;
-    spec.preset = "baseline";
+    preset = "baseline";
     if (m.has("gains")) {
       const Map g(r, m["gains"], m.path("gains"), {"kp", "kv", "kr", "kw"});
       g.vector3("kp", b.gains.kp, Range::left_open(0.0, 1e6, "N/m"));
@@ -728,19 +588,27 @@ void read_controller(const Map& m, const VehicleConfig& vehicle, ControllerSpec&
     if (auto e = b.check()) r.fail(m.node(), m.path(), "invalid controller: " + e.message());
     return;
   }
-  spec.adaptive.nominal = nominal;
-  read_adaptive(m, spec);
+  config.adaptive.nominal = nominal;
+  read_adaptive(m, preset, config.adaptive);
+  if (m.has("initial_estimates")) {
+    // Starting estimates; gravity is not estimated (the nominal's is kept).
+    config.use_initial_estimates = true;
+    config.initial_estimates = nominal;
+    const Map e(r, m["initial_estimates"], m.path("initial_estimates"), {"mass", "inertia"});
+    e.number("mass", config.initial_estimates.mass, Range::left_open(0.0, 1000.0, "kg"));
+    e.vector3("inertia", config.initial_estimates.inertia, Range::left_open(0.0, 1000.0, "kg m^2"));
+  }
   if (m.has("limits")) {
     read_limits(Map(r, m["limits"], m.path("limits"), {"min_thrust", "max_thrust", "max_tilt"}),
-                spec.adaptive.min_thrust, spec.adaptive.max_thrust, spec.adaptive.max_tilt);
+                config.adaptive.min_thrust, config.adaptive.max_thrust, config.adaptive.max_tilt);
   }
-  if (!(spec.adaptive.max_thrust >= nominal.mass * nominal.gravity)) {
+  if (!(config.adaptive.max_thrust >= nominal.mass * nominal.gravity)) {
     r.fail(m.has("limits") ? m["limits"] : m.node(), m.path("limits.max_thrust"),
            "expected a maximum thrust >= the nominal weight " +
                std::to_string(nominal.mass * nominal.gravity) + " N, got " +
-               std::to_string(spec.adaptive.max_thrust) + " N");
+               std::to_string(config.adaptive.max_thrust) + " N");
   }
-  if (auto e = spec.adaptive.check()) {
+  if (auto e = config.adaptive.check()) {
     r.fail(m.node(), m.path(), "invalid controller: " + e.message());
   }
 }
@@ -1216,8 +1084,8 @@ Scenario interpret(YAML::Node root, const std::string& source, const std::string
   read_controller(Map(r, top.required("controller", "the `controller` section"), "controller",
                       {"type", "preset", "thrust_law", "attitude_reference", "gains", "adaptation",
                        "bounds", "projection", "boundary_layer", "command_filter", "nominal",
-                       "rotor", "limits", "eq40_guard"}),
-                  s.simulation.vehicle, s.controller, s.simulation.controller);
+                       "initial_estimates", "rotor", "limits", "eq40_guard"}),
+                  s.simulation.vehicle, s.preset, s.simulation.controller);
   read_reference(Map(r, top.required("reference", "the `reference` section"), "reference",
                      {"type", "position", "yaw", "waypoints", "yaw_rest_at_waypoints",
                       "position_order", "yaw_order", "center", "radius", "angular_rate", "phase",
@@ -1390,12 +1258,7 @@ std::shared_ptr<const Reference> make_reference(const ReferenceSpec& ref,
 }
 
 std::unique_ptr<Controller> make_controller(const Scenario& scenario) {
-  std::unique_ptr<Controller> controller = make_controller_adapter(scenario.controller);
-  if (!controller) {
-    throw ScenarioError(scenario.source, 0, 0, "controller.type",
-                        "this controller type is not available in this build");
-  }
-  return controller;
+  return make_controller(scenario.simulation.controller);
 }
 
 std::vector<ReferenceSample> sample_reference(const Reference& reference, double start, double end,

@@ -9,10 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "quadctl/control/adaptive_backstepping.hpp"
-#include "quadctl/control/baseline_controller.hpp"
 #include "quadctl/sim/config.hpp"
 #include "quadctl/sim/controller.hpp"
+#include "quadctl/sim/scenario.hpp"
 #include "quadctl/trajectory/analytic.hpp"
 #include "quadctl/trajectory/flat_trajectory.hpp"
 #include "quadctl/trajectory/min_snap.hpp"
@@ -62,22 +61,17 @@ struct ReferenceSpec {
   double end_time() const noexcept;
 };
 
-/// The controller a scenario asks for: the control layer's own configuration structs.
-struct ControllerSpec {
-  ControllerKind kind = ControllerKind::kAdaptiveBackstepping;
-  /// Name of the preset the file started from ("robust", "paper_simulation", ...).
-  std::string preset = "robust";
-  AdaptiveBacksteppingConfig<double> adaptive{};  ///< used by kAdaptiveBackstepping
-  BaselineConfig<double> baseline{};              ///< used by kBaseline
-};
-
 /// A loaded, fully validated scenario.
 struct Scenario {
   std::string name;         ///< short identifier (file `name:`; default: the file stem)
   std::string description;  ///< free text
   std::string source;       ///< where it came from (file path or "<embedded ...>")
+  /// Controller preset the file started from ("robust", "paper_simulation", "paper_experiment",
+  /// or "baseline").
+  std::string preset = "robust";
+  /// Everything but the reference is here (controller gains, adaptation, bounds and initial
+  /// estimates in `simulation.controller`).
   SimulationConfig simulation;
-  ControllerSpec controller;
   ReferenceSpec reference;
 };
 
@@ -126,8 +120,7 @@ std::shared_ptr<const Reference> make_reference(const ReferenceSpec& reference,
 /// Throws ScenarioError when the trajectory cannot be built.
 std::shared_ptr<const Reference> make_reference(const Scenario& scenario);
 
-/// Builds the scenario's controller behind the simulator's Controller interface.
-/// Throws ScenarioError when the controller kind is not available in this build.
+/// Builds the scenario's controller (make_controller(scenario.simulation.controller)).
 std::unique_ptr<Controller> make_controller(const Scenario& scenario);
 
 /// Sampling of a reference on a uniform grid, for `quadctl-sim trajectory`.
