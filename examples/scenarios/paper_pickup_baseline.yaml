@@ -1,0 +1,60 @@
+# The paper's Section 4 comparison controller: the non-adaptive geometric controller of
+# eqs (65)-(66) with a fixed model of the 1 kg vehicle (it never learns the 0.2 kg payload picked up
+# at t = 10 s). Its default gains give linearised loops equal to Theorem 1's with the Section 4 gains
+# (kp = m (1 + k1 k2), ...), so the payload leaves a steady altitude offset of about
+# 0.2 g / kp_z = 0.18 m (the paper's Figure 5). Same vehicle, reference and event as
+# paper_pickup_adaptive.yaml. Sensing: true state (no sensor models).
+name: paper_pickup_baseline
+description: Section 4 pick-up, non-adaptive baseline (65)-(66)
+
+vehicle:
+  model: rigid_body
+  mass: 1.0                       # kg
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]   # kg m^2
+  gravity: 9.8
+  rotor:
+    thrust_coefficient: 1.23e-7   # kF, N/rpm^2
+    moment_coefficient: 1.5e-8    # kM, N m/rpm^2
+    arm_length: 0.5               # d, m (as printed)
+    min_speed: 0
+    max_speed: 7057               # rpm: 2.5 x the 1 kg hover thrust per motor
+  limit_motor_speeds: true
+  initial_state:
+    position: [0, 0, 0]
+
+controller:
+  type: baseline       # gains: the defaults equivalent to the Section 4 backstepping gains
+
+reference:
+  type: waypoints
+  # Position and velocity fixed at every waypoint; acceleration and jerk zero at both ends.
+  waypoints:
+    - {t: 0,  position: [0, 0, 0],  velocity: [0, 0, 0],       acceleration: [0, 0, 0], jerk: [0, 0, 0]}
+    - {t: 5,  position: [0, 0, 1],  velocity: [0, 0, 0]}
+    - {t: 10, position: [0, 1, 1],  velocity: [0, 0.1, 0]}
+    - {t: 15, position: [0, 2, 1],  velocity: [-0.1, 0.1, 0]}
+    - {t: 25, position: [-2, 2, 1], velocity: [-0.1, -0.1, 0]}
+    - {t: 35, position: [-2, 0, 1], velocity: [0, 0, 0],       acceleration: [0, 0, 0], jerk: [0, 0, 0]}
+  # Yaw waypoints every 5 s, zero yaw rate and acceleration at each.
+  yaw:
+    - {t: 0,  yaw: 0}
+    - {t: 5,  yaw: 0}
+    - {t: 10, yaw: 0.3490658503988659}   # pi/9
+    - {t: 15, yaw: 0}
+    - {t: 20, yaw: 0.3490658503988659}
+    - {t: 25, yaw: 0}
+    - {t: 30, yaw: 0.3490658503988659}
+    - {t: 35, yaw: 0}
+  yaw_rest_at_waypoints: true
+
+events:
+  - {action: attach, at_time: 10, mass: 0.2, label: pickup}
+
+sensors:
+  velocity: true   # true-state sensing (no motion capture / IMU models)
+
+simulation:
+  mode: sampled
+  control_rate: 500    # Hz, zero-order hold
+  duration: 35         # s
+  seed: 1
