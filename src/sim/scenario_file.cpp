@@ -302,10 +302,15 @@ class Map {
                       path_.empty() ? "a mapping of sections (e.g. `vehicle:`, `reference:`)"
                                     : "a mapping of keys");
     }
+    std::set<std::string> seen;
     for (auto it = node_.begin(); it != node_.end(); ++it) {
       const YAML::Node key = it->first;
       if (!key.IsScalar()) reader.expected(key, path_, "scalar keys");
       const std::string name = key.Scalar();
+      if (!seen.insert(name).second) {
+        reader.fail(key, join_path(path_, name),
+                    "duplicate key `" + shorten(name) + "` (each key may appear once)");
+      }
       if (std::find(allowed_.begin(), allowed_.end(), name) == allowed_.end()) {
         std::string hint;
         std::size_t best = 3;

@@ -1,0 +1,15 @@
+# expect: `events\[0\].action`: a detach needs an earlier attach
+vehicle:
+  mass: 1.0
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]
+controller:
+  type: adaptive_backstepping
+reference:
+  type: waypoints
+  waypoints:
+    - {t: 0, position: [0, 0, 0]}
+    - {t: 5, position: [0, 0, 1]}
+events:
+  - {action: detach, at_time: 2}
+simulation:
+  duration: 5

@@ -1,0 +1,15 @@
+# expect: `events`: expected a list of events, got a mapping
+vehicle:
+  mass: 1.0
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]
+controller:
+  type: adaptive_backstepping
+reference:
+  type: waypoints
+  waypoints:
+    - {t: 0, position: [0, 0, 0]}
+    - {t: 5, position: [0, 0, 1]}
+events:
+  attach: 2
+simulation:
+  duration: 5

@@ -1,0 +1,3 @@
+# expect: not valid YAML
+vehicle: [1, 2
+controller: {type: baseline

@@ -1,0 +1,3 @@
+# expect: not valid YAML
+vehicle:
+	mass: 1.0

@@ -1,0 +1,2 @@
+# expect: expected a mapping of sections
+just some text

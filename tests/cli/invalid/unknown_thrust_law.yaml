@@ -1,0 +1,16 @@
+# expect: `controller.thrust_law`: expected one of `vector` or `paper_eq40`, got `eq41`
+vehicle:
+  mass: 1.0
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]
+controller:
+  type: adaptive_backstepping
+  thrust_law: eq41
+reference:
+  type: waypoints
+  waypoints:
+    - {t: 0, position: [0, 0, 0]}
+    - {t: 5, position: [0, 0, 1]}
+events:
+  - {action: attach, at_time: 2, mass: 0.2}
+simulation:
+  duration: 5

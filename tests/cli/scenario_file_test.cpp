@@ -1,0 +1,261 @@
+// Scenario files: every example in examples/scenarios/ loads and runs, and its summary meets the
+// thresholds stated here (adaptive runs recover from their payload events, the baseline keeps its
+// offset); loader behaviour (positions and key paths in messages, overrides, references).
+#include "quadctl/sim/scenario_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "quadctl/sim/simulator.hpp"
+
+namespace quadctl::sim {
+namespace {
+
+const std::string kExamples = std::string(QUADCTL_SOURCE_DIR) + "/examples/scenarios/";
+
+/// Thresholds on one phase of a run's summary.
+struct PhaseExpectation {
+  double true_mass;          ///< [kg] the vehicle's mass during the phase (stated, not read back)
+  double max_error;          ///< max |eta_d - eta| in the phase must stay below [m]
+  double mass_tolerance;     ///< |final mass estimate - expected| below this [kg]
+  double expected_estimate;  ///< the estimate the phase should end at [kg]
+  double
+      max_settle_time;  ///< mass estimate within 5 % to the end of the phase within [s]; <0: none
+  double min_abs_z_error;  ///< max |z_d - z| must exceed this [m] (the baseline's offset); 0: none
+};
+
+struct ExampleCase {
+  const char* file;
+  std::vector<PhaseExpectation> phases;
+};
+
+std::ostream& operator<<(std::ostream& out, const ExampleCase& c) {
+  return out << c.file;
+}
+
+// Thresholds with margin over the values measured when the scenarios were written (quoted in the
+// comments; full rigid-body plant, 500 Hz, true-state sensing).
+const ExampleCase kCases[] = {
+    // Measured: phase 0 max 26.8 mm, m_hat 1.000; phase 1 max 24.2 mm, m_hat 1.1997, settle 0.30 s.
+    {"paper_pickup_adaptive.yaml",
+     {{1.0, 0.04, 0.01, 1.0, 1.0, 0.0}, {1.2, 0.04, 0.01, 1.2, 1.0, 0.0}}},
+    // The baseline never learns the payload: it keeps its 1 kg model and sags ~0.18 m
+    // (0.2 g / kp_z = 0.178 m). Measured: phase 1 max |ez| 0.179 m.
+    {"paper_pickup_baseline.yaml",
+     {{1.0, 0.01, 1e-12, 1.0, -1.0, 0.0}, {1.2, 0.2, 1e-12, 1.0, -1.0, 0.15}}},
+    // Eq (40) with the Section 4 gains: recovers more slowly. Measured: phase 1 max 15.0 mm,
+    // m_hat 1.2425 at 35 s.
+    {"paper_pickup_eq40.yaml",
+     {{1.0, 0.03, 0.05, 1.0, -1.0, 0.0}, {1.2, 0.03, 0.06, 1.2, -1.0, 0.0}}},
+    // Measured: max 5.7 mm, m_hat 1.2710, settle 0.06 s.
+    {"experiment_5_2_tracking.yaml", {{1.271, 0.02, 0.01, 1.271, 1.0, 0.0}}},
+    // Measured: max 5.7 / 3.8 / 3.8 mm.
+    {"experiment_5_3_attach_detach.yaml",
+     {{1.271, 0.02, 0.01, 1.271, 1.0, 0.0},
+      {1.321, 0.02, 0.01, 1.321, 1.0, 0.0},
+      {1.271, 0.02, 0.01, 1.271, 1.0, 0.0}}},
+    // Measured: phase 0 max 38 mm (start below the circle with zero velocity), phase 1 7.4 mm.
+    {"experiment_circle_attach.yaml",
+     {{1.271, 0.06, 0.01, 1.271, 1.0, 0.0}, {1.371, 0.02, 0.01, 1.371, 1.0, 0.0}}},
+};
+
+class ExampleScenario : public testing::TestWithParam<ExampleCase> {};
+
+TEST_P(ExampleScenario, RunsAndMeetsItsThresholds) {
+  const ExampleCase& c = GetParam();
+  const Scenario scenario = load_scenario_file(kExamples + c.file);
+  Simulator simulator(scenario.simulation, make_controller(scenario), make_reference(scenario));
+  const RunResult result = simulator.run();
+  ASSERT_EQ(result.phases.size(), c.phases.size());
+  ASSERT_EQ(result.events.size(), scenario.simulation.events.size());
+  for (std::size_t i = 0; i < c.phases.size(); ++i) {
+    SCOPED_TRACE("phase " + std::to_string(i));
+    const PhaseSummary& p = result.phases[i];
+    const PhaseExpectation& e = c.phases[i];
+    EXPECT_LT(p.max_position_error, e.max_error);
+    EXPECT_NEAR(p.final_estimates.mass, e.expected_estimate, e.mass_tolerance);
+    if (e.max_settle_time >= 0.0) {
+      EXPECT_GE(p.mass_settle_time, 0.0) << "the mass estimate never settled within 5 %";
+      EXPECT_LT(p.mass_settle_time, e.max_settle_time);
+    }
+    if (e.min_abs_z_error > 0.0) {
+      EXPECT_GT(p.max_abs_z_error, e.min_abs_z_error);
+    }
+    EXPECT_DOUBLE_EQ(p.time_saturated, 0.0);
+  }
+  for (std::size_t i = 0; i < result.events.size(); ++i) {
+    EXPECT_NEAR(result.events[i].mass_after, c.phases[i + 1].true_mass, 1e-12);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, ExampleScenario, testing::ValuesIn(kCases),
+                         [](const testing::TestParamInfo<ExampleCase>& param_info) {
+                           std::string name = param_info.param.file;
+                           name = name.substr(0, name.find('.'));
+                           return name;
+                         });
+
+// A minimal valid document; tests modify it.
+const char* const kMinimal = R"(vehicle:
+  mass: 1.0
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]
+controller:
+  type: adaptive_backstepping
+reference:
+  type: waypoints
+  waypoints:
+    - {t: 0, position: [0, 0, 0]}
+    - {t: 5, position: [0, 0, 1], velocity: [0, 0, 0]}
+events:
+  - {action: attach, at_time: 2, mass: 0.2}
+simulation:
+  duration: 5
+)";
+
+TEST(ScenarioFile, MinimalDocumentTakesDefaults) {
+  const Scenario s = load_scenario_string(kMinimal, "mem.yaml");
+  EXPECT_EQ(s.name, "mem");
+  EXPECT_EQ(s.preset, "robust");
+  EXPECT_EQ(s.simulation.vehicle.model, PlantModel::kRigidBody);
+  EXPECT_DOUBLE_EQ(s.simulation.settings.control_rate_hz, 500.0);
+  // The controller's nominal model defaults to the vehicle before any event.
+  EXPECT_DOUBLE_EQ(s.simulation.controller.adaptive.nominal.mass, 1.0);
+  EXPECT_FALSE(s.simulation.controller.use_initial_estimates);
+  ASSERT_EQ(s.reference.waypoints.size(), 2u);
+  EXPECT_FALSE(s.reference.waypoints[0].velocity.has_value());
+  ASSERT_TRUE(s.reference.waypoints[1].velocity.has_value());
+  ASSERT_EQ(s.simulation.events.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.simulation.events[0].payload.mass, 0.2);
+}
+
+TEST(ScenarioFile, ErrorNamesFileLineColumnKeyValueAndExpectation) {
+  std::string text = kMinimal;
+  text.replace(text.find("mass: 1.0"), 9, "mass: -2.5");
+  try {
+    load_scenario_string(text, "bad.yaml");
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.source(), "bad.yaml");
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.column(), 9);  // the value, not the key
+    EXPECT_EQ(e.key_path(), "vehicle.mass");
+    EXPECT_STREQ(e.what(),
+                 "bad.yaml:2:9: `vehicle.mass`: expected a finite number in (0, 1000] [kg], got "
+                 "`-2.5`");
+  }
+}
+
+TEST(ScenarioFile, OverridesAreAppliedBeforeValidation) {
+  const Scenario s = load_scenario_string(
+      kMinimal, "mem.yaml",
+      {Override::parse("vehicle.mass=1.5"), Override::parse("events[0].mass=0.3"),
+       Override::parse("controller.thrust_law=paper_eq40"),
+       Override::parse("wind={type: constant, force: [0.1, 0, 0]}"),
+       Override::parse("reference.waypoints.1.position=[1, 2, 3]")});
+  EXPECT_DOUBLE_EQ(s.simulation.vehicle.body.mass, 1.5);
+  EXPECT_DOUBLE_EQ(s.simulation.controller.adaptive.nominal.mass, 1.5);
+  EXPECT_DOUBLE_EQ(s.simulation.events[0].payload.mass, 0.3);
+  EXPECT_EQ(s.simulation.controller.adaptive.thrust_law, ThrustLaw::kPaperEq40);
+  EXPECT_EQ(s.simulation.wind.kind, WindConfig::Kind::kConstant);
+  EXPECT_DOUBLE_EQ(s.simulation.wind.force[0], 0.1);
+  EXPECT_EQ(s.reference.waypoints[1].position, Vector3d(1, 2, 3));
+}
+
+TEST(ScenarioFile, LaterOverrideWins) {
+  const Scenario s = load_scenario_string(
+      kMinimal, "mem.yaml",
+      {Override::parse("vehicle.mass=1.5"), Override::parse("vehicle.mass=2")});
+  EXPECT_DOUBLE_EQ(s.simulation.vehicle.body.mass, 2.0);
+}
+
+TEST(ScenarioFile, OverriddenValuesAreValidatedAndBlamedOnTheOverride) {
+  try {
+    load_scenario_string(kMinimal, "mem.yaml", {Override::parse("simulation.duration=.nan")});
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.source(), "--set simulation.duration=.nan");
+    EXPECT_EQ(e.line(), 0);
+    EXPECT_EQ(e.key_path(), "simulation.duration");
+    EXPECT_NE(e.problem().find("expected a finite number in (0, 3600] [s]"), std::string::npos);
+  }
+  // A value that makes another (file) value invalid: the event at 2 s is outside a 1 s run.
+  try {
+    load_scenario_string(kMinimal, "mem.yaml", {Override::parse("simulation.duration=1")});
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.source(), "mem.yaml");
+    EXPECT_EQ(e.key_path(), "events[0].at_time");
+    EXPECT_NE(e.problem().find("[0, 1] s"), std::string::npos);
+  }
+  EXPECT_THROW(Override::parse("=3"), ScenarioError);
+  EXPECT_THROW(Override::parse("vehicle.mass"), ScenarioError);
+}
+
+TEST(ScenarioFile, UnknownKeySuggestsTheClosestKnownOne) {
+  std::string text = kMinimal;
+  text.replace(text.find("  inertia:"), 10, "  inertai:");
+  try {
+    load_scenario_string(text, "mem.yaml");
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_NE(e.problem().find("did you mean `inertia`?"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ScenarioFile, ReferenceSamplingMatchesTheWaypoints) {
+  const Scenario s = load_scenario_file(kExamples + "paper_pickup_adaptive.yaml");
+  const auto reference = make_reference(s);
+  const std::vector<ReferenceSample> samples = sample_reference(*reference, 0.0, 35.0, 4.0);
+  ASSERT_EQ(samples.size(), 141u);
+  EXPECT_DOUBLE_EQ(samples.back().time, 35.0);
+  // Waypoints (t, position, velocity) and yaw waypoints with zero rate are interpolated exactly.
+  const struct {
+    double t;
+    Vector3d p, v;
+    double yaw;
+  } expected[] = {{10.0, {0, 1, 1}, {0, 0.1, 0}, 0.3490658503988659},
+                  {15.0, {0, 2, 1}, {-0.1, 0.1, 0}, 0.0},
+                  {25.0, {-2, 2, 1}, {-0.1, -0.1, 0}, 0.0}};
+  for (const auto& w : expected) {
+    const FlatOutputd& f = samples[std::size_t(w.t * 4.0)].output;
+    EXPECT_LT((f.position - w.p).norm(), 1e-9);
+    EXPECT_LT((f.velocity - w.v).norm(), 1e-9);
+    EXPECT_NEAR(f.yaw, w.yaw, 1e-9);
+    EXPECT_NEAR(f.yaw_rate, 0.0, 1e-9);
+  }
+  EXPECT_THROW(sample_reference(*reference, 0.0, 35.0, 0.0), ScenarioError);
+  EXPECT_THROW(sample_reference(*reference, 0.0, 35.0, 1e6, 1000), ScenarioError);
+}
+
+TEST(ScenarioFile, CircleReferenceIsTheClosedForm) {
+  const Scenario s = load_scenario_file(kExamples + "experiment_circle_attach.yaml");
+  ASSERT_EQ(s.reference.kind, ReferenceSpec::Kind::kCircle);
+  const auto reference = make_reference(s);
+  for (double t : {6.0, 20.0, 50.0}) {
+    const FlatOutputd f = reference->sample(t);
+    EXPECT_NEAR(f.position[0], std::cos(0.2 * t), 1e-12);
+    EXPECT_NEAR(f.position[1], std::sin(0.2 * t), 1e-12);
+    EXPECT_NEAR(f.position[2], 0.7, 1e-12);  // after the 5 s climb
+  }
+}
+
+TEST(ScenarioFile, ReferenceOnlyDocument) {
+  const std::string path = testing::TempDir() + "reference_only.yaml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("reference:\n  type: hover\n  position: [1, 2, 3]\nsimulation: {duration: 4}\n", f);
+    std::fclose(f);
+  }
+  const ReferenceDocument doc = load_reference_file(path);
+  EXPECT_TRUE(doc.has_span);
+  EXPECT_DOUBLE_EQ(doc.end_time, 4.0);
+  EXPECT_EQ(make_reference(doc.reference, doc.source)->sample(1.0).position, Vector3d(1, 2, 3));
+}
+
+}  // namespace
+}  // namespace quadctl::sim
