@@ -39,16 +39,13 @@ struct ValidationError {
   /// Prefix the field with a container path: "waypoints[3]" + "time" -> "waypoints[3].time".
   ValidationError& within(const char* container, int index = -1) noexcept {
     char joined[kFieldCapacity];
-    // Truncation of over-long paths is intended; using the return values tells GCC so
-    // (-Wformat-truncation warns only where they are ignored).
-    int written = 0;
-    if (index >= 0) {
-      written = std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field);
-    } else {
-      written = std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
-    }
-    if (written >= 0) written = std::snprintf(field, sizeof(field), "%s", joined);
-    (void)written;
+    // Over-long paths are truncated to the fixed capacity (by design); using the return value
+    // also keeps GCC's -Wformat-truncation quiet about that intended truncation.
+    const int written =
+        index >= 0 ? std::snprintf(joined, sizeof(joined), "%s[%d].%s", container, index, field)
+                   : std::snprintf(joined, sizeof(joined), "%s.%s", container, field);
+    if (written < 0) return *this;  // encoding error: keep the field as it was
+    std::snprintf(field, sizeof(field), "%s", joined);
     return *this;
   }
 };
