@@ -1,7 +1,7 @@
 # The paper's Section 4 simulation: a 1 kg quadrotor flies the minimum-snap waypoint trajectory
 # and picks up a 0.2 kg object, unknown to the controller, at t = 10 s at (0, 1, 1) m.
 # Controller: the library's default (robust) adaptive backstepping preset — vector thrust law,
-# command-filtered attitude references, mass adaptation 0.3 with leakage, projection bounds
+# command-filtered attitude references, mass adaptation with leakage, projection bounds
 # (docs/theory.md). The estimates start off the truth (0.8 kg, half the inertia) as in the
 # simulator's Section 4 scenario. Sensing: true state (no sensor models).
 name: paper_pickup_adaptive
