@@ -39,7 +39,7 @@ std::ostream& operator<<(std::ostream& out, const ExampleCase& c) {
 // Thresholds with margin over the values measured when the scenarios were written (quoted in the
 // comments; full rigid-body plant, 500 Hz, true-state sensing).
 const ExampleCase kCases[] = {
-    // Measured: phase 0 max 26.8 mm, m_hat 1.000; phase 1 max 24.2 mm, m_hat 1.1997, settle 0.30 s.
+    // Measured: phase 0 max 14.1 mm, m_hat 1.000; phase 1 max 12.7 mm, m_hat 1.1995, settle 0.24 s.
     {"paper_pickup_adaptive.yaml",
      {{1.0, 0.04, 0.01, 1.0, 1.0, 0.0}, {1.2, 0.04, 0.01, 1.2, 1.0, 0.0}}},
     // The baseline never learns the payload: it keeps its 1 kg model and sags ~0.18 m
