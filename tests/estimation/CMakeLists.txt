@@ -1,0 +1,1 @@
+quadctl_add_test(estimation_test SOURCES mocap_estimator_test.cpp LABELS estimation)
