@@ -98,7 +98,7 @@ struct Metrics {
 };
 
 // Least-squares time shift: the tau minimising sum |y_hat(t_k) - y(t_k - tau)|^2, with y the
-// truth's derivative `order`. A 1 ms grid over [-30, 60] ms, then golden-section refinement.
+// truth's derivative `order`. A 2 ms grid over [-30, 60] ms, then golden-section refinement.
 double fit_time_shift(const Truth& truth, const std::vector<double>& times,
                       const std::vector<Vector3d>& values, int order) {
   auto cost = [&](double tau) {
@@ -109,13 +109,13 @@ double fit_time_shift(const Truth& truth, const std::vector<double>& times,
     return sum;
   };
   double best = -0.03, best_cost = cost(best);
-  for (int j = -30; j <= 60; ++j) {
-    const double tau = 1e-3 * j, c = cost(tau);
+  for (int j = -15; j <= 30; ++j) {
+    const double tau = 2e-3 * j, c = cost(tau);
     if (c < best_cost) best_cost = c, best = tau;
   }
-  double lo = best - 1e-3, hi = best + 1e-3;
+  double lo = best - 2e-3, hi = best + 2e-3;
   const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
-  for (int it = 0; it < 40; ++it) {
+  for (int it = 0; it < 30; ++it) {  // shrinks the 4 ms bracket below 3 ns
     const double a = hi - ratio * (hi - lo), b = lo + ratio * (hi - lo);
     if (cost(a) < cost(b)) {
       hi = b;
@@ -133,6 +133,8 @@ struct Recorder {
   double sum_v = 0, sum_p = 0;
   long n = 0;
 
+  // `keep` selects the samples of the lag fit: every 7th 1 ms tick, coprime with the 10 ms
+  // measurement period, so that every phase between two measurements is represented.
   void add(const Truth& truth, double t, const Vector3d& p_hat, const Vector3d& v_hat, bool keep) {
     sum_v += (v_hat - truth.derivative(t, 1)).squaredNorm();
     sum_p += (p_hat - truth.derivative(t, 0)).squaredNorm();
@@ -153,7 +155,7 @@ struct Recorder {
   }
 };
 
-// Closed-form-free simulation of the sensing chain: predict at the control rate with the held
+// Simulation of the sensing chain: predict at the control rate with the held
 // command, a delayed noisy mocap sample every mocap period.
 template <typename Scalar, int kCapacity = 64>
 Metrics run(const Scenario& s, MocapEstimatorParams<Scalar> params) {
@@ -182,7 +184,7 @@ Metrics run(const Scenario& s, MocapEstimatorParams<Scalar> params) {
     if (t >= s.warm_up) {
       const State<Scalar> x = estimator.state();
       recorder.add(truth, t, x.position.template cast<double>(), x.velocity.template cast<double>(),
-                   k % 10 == 0);
+                   k % 7 == 0);
     }
     // The command held over [t, t + period): what the controller asks for.
     Vector3d u = Vector3d::Zero();
@@ -222,7 +224,7 @@ Metrics run_filtered_difference(const Scenario& s, double time_constant) {
       last = p;
       have_last = true;
     }
-    if (t >= s.warm_up) recorder.add(truth, t, last, velocity, k % 10 == 0);
+    if (t >= s.warm_up) recorder.add(truth, t, last, velocity, k % 7 == 0);
   }
   return recorder.metrics(truth);
 }
@@ -561,6 +563,35 @@ TEST(MocapEstimator, PredictRejectsBadTimeAndReplacesBadInput) {
   EXPECT_EQ(a.state().position, b.state().position);
   EXPECT_EQ(a.state().velocity, b.state().velocity);
   EXPECT_DOUBLE_EQ(a.time(), 0.01);
+}
+
+TEST(MocapEstimator, ResetBehavesLikeANewEstimator) {
+  MocapEstimatord used, fresh;
+  auto feed = [](MocapEstimatord& e, double t0) {
+    for (int k = 0; k <= 200; ++k) {
+      const double t = t0 + 1e-3 * k;
+      e.predict(t, Vector3d(0.1, 0.0, -0.2));
+      if (k % 10 == 0) {
+        MocapMeasurement<double> m;
+        m.time = t;
+        m.position = Vector3d(0.5 * t, 0.0, 1.0);
+        e.update_position(m);
+      }
+    }
+  };
+  feed(used, 0.0);
+  MocapMeasurement<double> nan_sample;
+  nan_sample.time = 5.0;
+  nan_sample.position[0] = std::nan("");
+  used.update_position(nan_sample);
+  used.reset();
+  EXPECT_FALSE(used.initialised());
+  EXPECT_EQ(used.diagnostics().rejected(), 0U);
+  feed(used, 3.0);
+  feed(fresh, 3.0);
+  EXPECT_EQ(used.state().position, fresh.state().position);
+  EXPECT_EQ(used.state().velocity, fresh.state().velocity);
+  EXPECT_EQ(used.diagnostics().fused, fresh.diagnostics().fused);
 }
 
 TEST(MocapEstimator, ImuGivesAttitudeAndEulerRatesThroughEq4) {

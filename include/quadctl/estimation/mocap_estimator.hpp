@@ -240,7 +240,18 @@ class MocapEstimator {
 
   /// Forget everything (estimate, history, clock, counters).
   void reset() noexcept {
-    *this = MocapEstimator(params_, NoCheck{});
+    x_now_.setZero();
+    x_delayed_.setZero();
+    for (std::size_t i = 0; i < 3; ++i) {
+      p_now_[i].setZero();
+      p_delayed_[i].setZero();
+    }
+    now_ = delayed_time_ = last_stamp_ = imu_time_ = imu_capture_ = Scalar(0);
+    clock_started_ = initialised_ = have_stamp_ = have_imu_ = false;
+    head_ = count_ = 0;
+    imu_euler_.setZero();
+    imu_euler_rate_.setZero();
+    diag_ = Diagnostics{};
   }
 
   /// Advances the clock and the present estimate to `time` with `acceleration` held over
@@ -471,8 +482,6 @@ class MocapEstimator {
     Scalar end = Scalar(0);
     Vector3<Scalar> acceleration = Vector3<Scalar>::Zero();
   };
-  struct NoCheck {};
-  MocapEstimator(const Params& params, NoCheck) noexcept : params_(params) {}
 
   MeasurementResult& reject(MeasurementResult& result, MeasurementOutcome outcome) noexcept {
     result.outcome = outcome;
