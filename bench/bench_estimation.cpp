@@ -107,6 +107,8 @@ void bench_update_imu(benchmark::State& state) {
       k = 1;
     }
     imu.time = Scalar(1e-3 * double(k));
+    const double wiggle = 1e-6 * double(k);  // varies, so no trigonometry is loop-invariant
+    imu.euler = Vector3<Scalar>(Scalar(0.05 + wiggle), Scalar(-0.03 - wiggle), Scalar(0.4));
     benchmark::DoNotOptimize(estimator.update_imu(imu));
     benchmark::DoNotOptimize(estimator.state());
   }
