@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <complex>
@@ -87,6 +88,10 @@ struct Scenario {
   unsigned seed = 1;
 };
 
+// Optional x-axis trace for the figure in docs/estimation.md: (t, p_hat_x, v_hat_x) per tick.
+using Trace = std::vector<std::array<double, 3>>;
+constexpr double kTraceBegin = 2.0, kTraceEnd = 4.0;
+
 struct Metrics {
   double velocity_rms = 0;  // |v_hat - v| RMS over the 3 axes [m/s]
   double position_rms = 0;  // [m]
@@ -158,7 +163,7 @@ struct Recorder {
 // Simulation of the sensing chain: predict at the control rate with the held
 // command, a delayed noisy mocap sample every mocap period.
 template <typename Scalar, int kCapacity = 64>
-Metrics run(const Scenario& s, MocapEstimatorParams<Scalar> params) {
+Metrics run(const Scenario& s, MocapEstimatorParams<Scalar> params, Trace* trace = nullptr) {
   params.delay = Scalar(s.delay);
   params.position_noise_std.setConstant(Scalar(s.noise));
   MocapEstimator<Scalar, kCapacity> estimator(params);
@@ -185,6 +190,9 @@ Metrics run(const Scenario& s, MocapEstimatorParams<Scalar> params) {
       const State<Scalar> x = estimator.state();
       recorder.add(truth, t, x.position.template cast<double>(), x.velocity.template cast<double>(),
                    k % 7 == 0);
+      if (trace != nullptr && t >= kTraceBegin && t < kTraceEnd) {
+        trace->push_back({t, double(x.position[0]), double(x.velocity[0])});
+      }
     }
     // The command held over [t, t + period): what the controller asks for.
     Vector3d u = Vector3d::Zero();
@@ -204,7 +212,7 @@ Metrics run(const Scenario& s, MocapEstimatorParams<Scalar> params) {
 
 // The feasibility study's baseline: position as measured (held), velocity a first-order
 // filtered difference of the positions (time constant 20 ms), no delay compensation.
-Metrics run_filtered_difference(const Scenario& s, double time_constant) {
+Metrics run_filtered_difference(const Scenario& s, double time_constant, Trace* trace = nullptr) {
   Truth truth;
   std::mt19937 rng(s.seed);
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -225,6 +233,9 @@ Metrics run_filtered_difference(const Scenario& s, double time_constant) {
       have_last = true;
     }
     if (t >= s.warm_up) recorder.add(truth, t, last, velocity, k % 7 == 0);
+    if (trace != nullptr && t >= kTraceBegin && t < kTraceEnd) {
+      trace->push_back({t, last[0], velocity[0]});
+    }
   }
   return recorder.metrics(truth);
 }
@@ -233,6 +244,23 @@ void print(const char* name, const Metrics& m) {
   std::printf(
       "  %-46s velocity RMS %6.2f mm/s  position RMS %6.3f mm  lag p %6.2f ms  v %6.2f ms\n", name,
       1e3 * m.velocity_rms, 1e3 * m.position_rms, 1e3 * m.position_lag, 1e3 * m.velocity_lag);
+}
+
+void write_trace(const char* path, const Trace& with, const Trace& without, const Trace& baseline) {
+  std::FILE* file = std::fopen(path, "w");
+  ASSERT_NE(file, nullptr) << path;
+  const Truth truth;
+  std::fprintf(file,
+               "t,p_true,v_true,p_compensated,v_compensated,p_naive,v_naive,p_filtered_"
+               "difference,v_filtered_difference\n");
+  for (std::size_t k = 0; k < with.size() && k < without.size() && k < baseline.size(); ++k) {
+    const double t = with[k][0];
+    std::fprintf(file, "%.4f,%.7f,%.7f,%.7f,%.7f,%.7f,%.7f,%.7f,%.7f\n", t,
+                 truth.derivative(t, 0)[0], truth.derivative(t, 1)[0], with[k][1], with[k][2],
+                 without[k][1], without[k][2], baseline[k][1], baseline[k][2]);
+  }
+  std::fclose(file);
+  std::printf("  trace written to %s\n", path);
 }
 
 TEST(MocapEstimator, DelayCompensationCutsTheLagInHalf) {
@@ -246,8 +274,17 @@ TEST(MocapEstimator, DelayCompensationCutsTheLagInHalf) {
           use_input ? MocapEstimatorParamsd{} : MocapEstimatorParamsd::without_input();
       MocapEstimatorParamsd off = on;
       off.compensate_delay = false;
-      const Metrics with = run<double>(s, on);
-      const Metrics without = run<double>(s, off);
+      // QUADCTL_ESTIMATION_TRACE=<file.csv>: write the x-axis trace of the first case (the data
+      // of the figure in docs/estimation.md, plotted by tests/estimation/plot_trace.py).
+      const char* trace_path = std::getenv("QUADCTL_ESTIMATION_TRACE");
+      const bool tracing = trace_path != nullptr && use_input && seed == 1U;
+      Trace trace_with, trace_without, trace_baseline;
+      const Metrics with = run<double>(s, on, tracing ? &trace_with : nullptr);
+      const Metrics without = run<double>(s, off, tracing ? &trace_without : nullptr);
+      if (tracing) {
+        run_filtered_difference(s, 0.02, &trace_baseline);
+        write_trace(trace_path, trace_with, trace_without, trace_baseline);
+      }
       const char* kind = use_input ? "commanded acceleration" : "no input";
       char name[96];
       std::snprintf(name, sizeof(name), "%s, seed %u, compensated", kind, seed);
@@ -456,10 +493,14 @@ TEST_F(BadMeasurementTest, OneMetreJumpIsGatedAndCounted) {
   // Arrives between two regular samples (its own valid stamp), 1 m off.
   MocapMeasurement<double> m = good_sample(now() - 5e-4);
   m.position[0] += 1.0;
+  m.has_euler = true;  // its orientation is not used either
+  m.euler = Vector3d(0.1, 0.2, 0.3);
   const MeasurementResult result = bad_.update_position(m);
   EXPECT_EQ(result.outcome, MeasurementOutcome::kRejectedGate);
   EXPECT_TRUE(result.report.has(StatusFlag::kMeasurementRejected));
   EXPECT_EQ(result.report.status, StepStatus::kLimited);
+  EXPECT_EQ(bad_.diagnostics().mocap_euler, Vector3d::Zero());
+  EXPECT_EQ(bad_.diagnostics().attitude_source, AttitudeSource::kNone);
   EXPECT_EQ(bad_.diagnostics().rejected_gate, 1U);
   EXPECT_NEAR(bad_.diagnostics().innovation[0], 1.0, 0.01);
   expect_identical();

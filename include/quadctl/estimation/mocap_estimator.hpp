@@ -303,19 +303,13 @@ class MocapEstimator {
       clock_started_ = true;
       now_ = m.time;
     }
-    if (m.has_euler) {
-      diag_.mocap_euler = m.euler;
-      if (diag_.attitude_source != AttitudeSource::kImu) {
-        diag_.attitude_source = AttitudeSource::kMocap;
-      }
-    }
-
     const Scalar delay = params_.compensate_delay ? params_.delay : Scalar(0);
     Scalar capture = m.time - delay;
     if (capture > now_) capture = now_;  // within stamp_tolerance of the clock
 
     if (!initialised_) {
       initialise(m.position, capture < oldest_time() ? oldest_time() : capture);
+      accept_orientation(m);
       result.outcome = MeasurementOutcome::kInitialised;
       return result;
     }
@@ -348,6 +342,7 @@ class MocapEstimator {
       if (diag_.consecutive_rejections >= std::uint32_t(params_.reset_after_rejections)) {
         ++diag_.resets;
         initialise(m.position, capture);
+        accept_orientation(m);
         result.outcome = MeasurementOutcome::kReset;
         result.report.raise(StatusFlag::kMeasurementRejected, StepStatus::kLimited);
         return result;
@@ -371,6 +366,7 @@ class MocapEstimator {
     p_delayed_ = p;
     delayed_time_ = capture;
     rebuild_present();
+    accept_orientation(m);
     ++diag_.fused;
     if (truncated) {
       ++diag_.truncated;
@@ -502,6 +498,15 @@ class MocapEstimator {
         break;
     }
     return result;
+  }
+
+  /// Keeps the orientation of an accepted sample (the fallback attitude before any IMU sample).
+  void accept_orientation(const MocapMeasurement<Scalar>& m) noexcept {
+    if (!m.has_euler) return;
+    diag_.mocap_euler = m.euler;
+    if (diag_.attitude_source != AttitudeSource::kImu) {
+      diag_.attitude_source = AttitudeSource::kMocap;
+    }
   }
 
   /// Start from a position measurement at time `at` (velocity and d zero, with their priors).
