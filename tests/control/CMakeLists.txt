@@ -1,0 +1,1 @@
+quadctl_add_test(attitude_controller_test SOURCES attitude_controller_test.cpp LABELS control)
