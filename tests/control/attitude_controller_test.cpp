@@ -1,5 +1,7 @@
 // Closed-loop tests of the inner attitude/rate controller on the full rigid-body model (eq (7)).
-#define EIGEN_RUNTIME_NO_MALLOC
+// clang-format off
+#include "support/eigen_no_malloc.hpp"  // before any Eigen header: counts allocations under NDEBUG
+// clang-format on
 #include "quadctl/control/attitude_controller.hpp"
 
 #include <gtest/gtest.h>
@@ -348,11 +350,12 @@ void run_without_allocation() {
       hover_setpoint(Vector3<Scalar>(Scalar(0.1), Scalar(0.1), Scalar(0.2)));
   AttitudeMeasurement<Scalar> bad;
   bad.euler[0] = std::numeric_limits<Scalar>::quiet_NaN();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int k = 0; k < 500; ++k)
-    loop.step(sp);
-  loop.controller.step(bad, sp, Scalar(1e-3));
-  Eigen::internal::set_is_malloc_allowed(true);
+  const int allocations = quadctl_test::eigen_allocations_during([&] {
+    for (int k = 0; k < 500; ++k)
+      loop.step(sp);
+    loop.controller.step(bad, sp, Scalar(1e-3));
+  });
+  EXPECT_EQ(allocations, 0);
   EXPECT_TRUE(loop.state.all_finite());
 }
 

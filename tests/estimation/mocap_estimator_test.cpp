@@ -1,5 +1,7 @@
 // Tests of the motion-capture estimator on synthetic trajectories with known truth.
-#define EIGEN_RUNTIME_NO_MALLOC
+// clang-format off
+#include "support/eigen_no_malloc.hpp"  // before any Eigen header: counts allocations under NDEBUG
+// clang-format on
 #include "quadctl/estimation/mocap_estimator.hpp"
 
 #include <gtest/gtest.h>
@@ -722,26 +724,27 @@ void run_without_allocation() {
     n = Vector3d(normal(rng), normal(rng), normal(rng));
   Eigen::Matrix<Scalar, 3, 1> checksum = Eigen::Matrix<Scalar, 3, 1>::Zero();
   const long before = g_allocations.load();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int k = 0; k < 2000; ++k) {
-    const double t = 1e-3 * k;
-    estimator.predict(Scalar(t), truth.derivative(t, 2).cast<Scalar>());
-    ImuMeasurement<Scalar> imu;
-    imu.time = Scalar(t);
-    imu.euler = Vector3<Scalar>(Scalar(0.01), Scalar(0.02), Scalar(0.03));
-    imu.body_rate = Vector3<Scalar>(Scalar(0.1), Scalar(0.0), Scalar(0.0));
-    estimator.update_imu(imu);
-    if (k % 10 == 0) {
-      MocapMeasurement<Scalar> m;
-      m.time = Scalar(t);
-      m.position = (truth.derivative(t - 8.33e-3, 0) + noise[std::size_t(k / 10)]).cast<Scalar>();
-      if (k == 500) m.position[0] = Scalar(std::nan(""));
-      if (k == 700) m.position[0] += Scalar(1);
-      estimator.update_position(m);
+  const int eigen_allocations = quadctl_test::eigen_allocations_during([&] {
+    for (int k = 0; k < 2000; ++k) {
+      const double t = 1e-3 * k;
+      estimator.predict(Scalar(t), truth.derivative(t, 2).cast<Scalar>());
+      ImuMeasurement<Scalar> imu;
+      imu.time = Scalar(t);
+      imu.euler = Vector3<Scalar>(Scalar(0.01), Scalar(0.02), Scalar(0.03));
+      imu.body_rate = Vector3<Scalar>(Scalar(0.1), Scalar(0.0), Scalar(0.0));
+      estimator.update_imu(imu);
+      if (k % 10 == 0) {
+        MocapMeasurement<Scalar> m;
+        m.time = Scalar(t);
+        m.position = (truth.derivative(t - 8.33e-3, 0) + noise[std::size_t(k / 10)]).cast<Scalar>();
+        if (k == 500) m.position[0] = Scalar(std::nan(""));
+        if (k == 700) m.position[0] += Scalar(1);
+        estimator.update_position(m);
+      }
+      checksum += estimator.state().velocity;
     }
-    checksum += estimator.state().velocity;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
+  });
+  EXPECT_EQ(eigen_allocations, 0);
   EXPECT_EQ(g_allocations.load(), before);
   EXPECT_TRUE(checksum.allFinite());
   EXPECT_EQ(estimator.diagnostics().rejected(), 2U);
