@@ -48,6 +48,11 @@ ValidationError ControllerConfig::check() const noexcept {
     if (use_initial_estimates) {
       if (auto e = initial_estimates.check()) return e.within("initial_estimates");
     }
+  } else if (kind == ControllerKind::kAdaptiveMotorSpeed) {
+    if (auto e = motor_speed.check()) return e.within("motor_speed");
+    if (use_initial_estimates) {
+      if (auto e = initial_estimates.check()) return e.within("initial_estimates");
+    }
   } else {
     if (auto e = baseline.check()) return e.within("baseline");
   }

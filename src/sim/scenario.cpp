@@ -34,6 +34,11 @@ class TrajectoryReference final : public Reference {
 }  // namespace
 
 std::unique_ptr<Controller> make_controller(const ControllerConfig& config) {
+  return make_controller(config, config.motor_speed.rotor);
+}
+
+std::unique_ptr<Controller> make_controller(const ControllerConfig& config,
+                                            const RotorParamsd& true_rotor) {
   config.validate();
   switch (config.kind) {
     case ControllerKind::kAdaptiveBackstepping: {
@@ -43,6 +48,15 @@ std::unique_ptr<Controller> make_controller(const ControllerConfig& config) {
     }
     case ControllerKind::kBaseline:
       return std::make_unique<BaselineAdapter>(config.baseline);
+    case ControllerKind::kAdaptiveMotorSpeed: {
+      // Initial coefficients (m/kF, I/(d kF), I/kM, rho) of the initial body on the nominal
+      // rotor: what the controller believes before it has flown.
+      const RigidBodyParamsd& body =
+          config.use_initial_estimates ? config.initial_estimates : config.motor_speed.base.nominal;
+      const CoefficientEstimatesd initial =
+          motor_speed_coefficients(body, config.motor_speed.rotor);
+      return std::make_unique<AdaptiveMotorSpeedAdapter>(config.motor_speed, initial, true_rotor);
+    }
   }
   throw InvalidArgument("field `controller.kind`: expected a known controller kind, got " +
                         std::to_string(static_cast<int>(config.kind)));
@@ -89,7 +103,8 @@ std::shared_ptr<const Reference> make_reference(const ReferenceConfig& config) {
 }
 
 Simulator make_simulator(const SimulationConfig& config) {
-  return Simulator(config, make_controller(config.controller), make_reference(config.reference));
+  return Simulator(config, make_controller(config.controller, config.vehicle.rotor),
+                   make_reference(config.reference));
 }
 
 SimulationConfig paper_section4_scenario() {

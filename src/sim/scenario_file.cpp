@@ -542,16 +542,14 @@ void read_limits(const Map& m, double& min_thrust, double& max_thrust, double& m
 void read_controller(const Map& m, const VehicleConfig& vehicle, std::string& preset,
                      ControllerConfig& config) {
   const Reader& r = m.reader();
-  const YAML::Node type = m.required("type", "`adaptive_backstepping` or `baseline`");
-  if (type.IsScalar() && type.Scalar() == "adaptive_motor_speed") {
-    r.fail(type, m.path("type"),
-           "controller type `adaptive_motor_speed` (Section 3.3) is not available in this build "
-           "yet (expected `adaptive_backstepping` or `baseline`)");
-  }
+  const YAML::Node type =
+      m.required("type", "`adaptive_backstepping`, `adaptive_motor_speed` or `baseline`");
   config.kind =
       r.choice<ControllerKind>(type, m.path("type"),
                                {{"adaptive_backstepping", ControllerKind::kAdaptiveBackstepping},
+                                {"adaptive_motor_speed", ControllerKind::kAdaptiveMotorSpeed},
                                 {"baseline", ControllerKind::kBaseline}});
+  const bool motor_speed = config.kind == ControllerKind::kAdaptiveMotorSpeed;
 
   // The controller's model of the vehicle: by default what the vehicle is before any event.
   RigidBodyParamsd nominal = vehicle.body;
@@ -602,6 +600,19 @@ void read_controller(const Map& m, const VehicleConfig& vehicle, std::string& pr
     const Map e(r, m["initial_estimates"], m.path("initial_estimates"), {"mass", "inertia"});
     e.number("mass", config.initial_estimates.mass, Range::left_open(0.0, 1000.0, "kg"));
     e.vector3("inertia", config.initial_estimates.inertia, Range::left_open(0.0, 1000.0, "kg m^2"));
+  }
+  if (motor_speed) {
+    // Section 3.3: the same laws on the controller's nominal rotor (`rotor`, whose kF, kM, d it
+    // then estimates); the rotor speed limits bound the output, so thrust limits do not apply.
+    m.forbid("limits",
+             "the motor-speed controller's output is bounded by `rotor.min_speed` and "
+             "`rotor.max_speed`");
+    config.motor_speed =
+        AdaptiveMotorSpeedConfigd::with_base(config.adaptive, config.nominal_rotor);
+    if (auto e = config.motor_speed.check()) {
+      r.fail(m.node(), m.path(), "invalid controller: " + e.message());
+    }
+    return;
   }
   if (m.has("limits")) {
     read_limits(Map(r, m["limits"], m.path("limits"), {"min_thrust", "max_thrust", "max_tilt"}),
@@ -1263,7 +1274,7 @@ std::shared_ptr<const Reference> make_reference(const ReferenceSpec& ref,
 }
 
 std::unique_ptr<Controller> make_controller(const Scenario& scenario) {
-  return make_controller(scenario.simulation.controller);
+  return make_controller(scenario.simulation.controller, scenario.simulation.vehicle.rotor);
 }
 
 std::vector<ReferenceSample> sample_reference(const Reference& reference, double start, double end,

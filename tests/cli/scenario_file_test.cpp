@@ -50,6 +50,9 @@ const ExampleCase kCases[] = {
     // m_hat 1.2425 at 35 s.
     {"paper_pickup_eq40.yaml",
      {{1.0, 0.03, 0.05, 1.0, -1.0, 0.0}, {1.2, 0.03, 0.06, 1.2, -1.0, 0.0}}},
+    // Motor-speed form with kF, kM, d 30 % off: the logged mass is m_F kF with the true kF.
+    {"paper_pickup_motor_speed.yaml",
+     {{1.0, 0.04, 0.02, 1.0, -1.0, 0.0}, {1.2, 0.03, 0.012, 1.2, 3.0, 0.0}}},
     // Measured: max 5.7 mm, m_hat 1.2710, settle 0.06 s.
     {"experiment_5_2_tracking.yaml", {{1.271, 0.02, 0.01, 1.271, 1.0, 0.0}}},
     // Measured: max 5.7 / 3.8 / 3.8 mm.

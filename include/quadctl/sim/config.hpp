@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "quadctl/control/adaptive_backstepping.hpp"
+#include "quadctl/control/adaptive_motor_speed.hpp"
 #include "quadctl/control/baseline_controller.hpp"
 #include "quadctl/core/error.hpp"
 #include "quadctl/core/types.hpp"
@@ -44,11 +45,11 @@ struct VehicleConfig {
 #endif
 };
 
-/// Which controller runs the vehicle. (The motor-speed-input controller of Section 3.3 joins as
-/// one more value and one adapter in controller_adapters.hpp.)
+/// Which controller runs the vehicle.
 enum class ControllerKind : std::uint8_t {
   kAdaptiveBackstepping,  ///< Theorem 1 torque-input adaptive controller (the default)
   kBaseline,              ///< non-adaptive comparison controller, eqs (65)-(66)
+  kAdaptiveMotorSpeed,    ///< Section 3.3 motor-speed-input adaptive controller
 };
 
 /// Controller choice with the control layer's own configuration structs, and what the
@@ -59,6 +60,9 @@ struct ControllerConfig {
   AdaptiveBacksteppingConfigd adaptive;
   /// Gains and fixed model of the baseline.
   BaselineConfig<double> baseline;
+  /// The motor-speed-input controller: the shared laws' settings (`motor_speed.base`) and the
+  /// nominal rotor it starts from (`motor_speed.rotor`, its kF, kM, d are estimated in flight).
+  AdaptiveMotorSpeedConfigd motor_speed;
   /// Initial estimates of the adaptive controller. When `use_initial_estimates` is false the
   /// estimates start at `adaptive.nominal`.
   bool use_initial_estimates = false;

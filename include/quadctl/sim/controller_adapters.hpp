@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "quadctl/control/adaptive_backstepping.hpp"
+#include "quadctl/control/adaptive_motor_speed.hpp"
 #include "quadctl/control/baseline_controller.hpp"
 #include "quadctl/control/lyapunov.hpp"
 #include "quadctl/sim/controller.hpp"
@@ -95,6 +96,86 @@ class AdaptiveBacksteppingAdapter final : public Controller {
   Inner controller_;
   CoefficientEstimatesd initial_;
   CoefficientEstimatesd truth_;
+};
+
+/// Section 3.3's motor-speed-input adaptive controller. Internal state as the torque form's
+/// (estimates in the controller's nominal-rotor units, then command-filter states); its output is
+/// four motor speeds, which the simulator applies to the true rotor directly.
+class AdaptiveMotorSpeedAdapter final : public Controller {
+ public:
+  using Inner = AdaptiveMotorSpeedControllerd;
+  using InternalState = Inner::InternalState;
+
+  /// `initial` are paper-unit coefficients (m/kF, I/(d kF), I/kM, rho), e.g.
+  /// motor_speed_coefficients(initial body, nominal rotor). `true_rotor` is used only to express
+  /// the estimates as physical quantities in logs (m = m_F kF with the true kF).
+  AdaptiveMotorSpeedAdapter(const Inner::Config& config, const CoefficientEstimatesd& initial,
+                            const RotorParamsd& true_rotor)
+      : controller_(config), initial_(initial), true_rotor_(true_rotor) {}
+
+  const char* name() const noexcept override { return "adaptive_motor_speed"; }
+  const Inner& controller() const noexcept { return controller_; }
+
+  void reset(const Measurement& measured, const FlatOutputd& reference) noexcept override {
+    controller_.reset(initial_, measured.state, reference);
+  }
+  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
+                     double dt) noexcept override {
+    const InternalState before = controller_.state();
+    return convert(controller_.step(measured.state, reference, dt), before);
+  }
+  std::size_t internal_state_size() const noexcept override {
+    return std::size_t(Inner::kStateSize);
+  }
+  void get_internal_state(double* out) const noexcept override {
+    Eigen::Map<Inner::StateVector> packed(out);
+    packed = controller_.state().to_vector();
+  }
+  void set_internal_state(const double* in) noexcept override {
+    controller_.set_state(InternalState::from_vector(Eigen::Map<const Inner::StateVector>(in)));
+  }
+  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
+                        const double* internal) const noexcept override {
+    const InternalState s =
+        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
+    return convert(controller_.compute(measured.state, reference, s), s);
+  }
+  void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
+                           const double* internal, double* rate) const noexcept override {
+    const InternalState s =
+        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
+    Eigen::Map<Inner::StateVector> packed(rate);
+    packed = controller_.adaptation_rate(measured.state, reference, s);
+  }
+
+ private:
+  ControlOutput convert(const Inner::Result& r, const InternalState& used) const noexcept {
+    ControlOutput out;
+    out.kind = ControlOutput::Kind::kMotorSpeeds;
+    out.motor_speeds = r.command.speeds;
+    out.wrench = r.wrench(true_rotor_);  // eq (14) on the true rotor, for logs
+    out.report = r.report;
+    ControlDiagnostics& d = out.diagnostics;
+    const TrackingErrors<double>& e = r.diagnostics.errors;
+    d.e1 = e.e1;
+    d.e2 = e.e2;
+    d.e3 = e.e3(), d.e4 = e.e4(), d.e5 = e.e5(), d.e6 = e.e6(), d.e7 = e.e7(), d.e8 = e.e8();
+    d.roll_ref = r.diagnostics.attitude.angle[0];
+    d.pitch_ref = r.diagnostics.attitude.angle[1];
+    d.roll_rate_ref = r.diagnostics.attitude.rate[0];
+    d.pitch_rate_ref = r.diagnostics.attitude.rate[1];
+    // Physical reading of the estimates on the true rotor: m_F kF, I_xw d kF, ..., rho.
+    const CoefficientEstimatesd physical =
+        physical_from_motor_speed(controller_.from_internal(used.estimates), true_rotor_);
+    d.estimates.mass = physical.thrust;
+    d.estimates.inertia = physical.torque;
+    d.estimates.rho = physical.coupling;
+    return out;
+  }
+
+  Inner controller_;
+  CoefficientEstimatesd initial_;
+  RotorParamsd true_rotor_;
 };
 
 /// The non-adaptive baseline, eqs (65)-(66). Stateless; its "estimates" are its fixed model.

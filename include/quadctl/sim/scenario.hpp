@@ -12,6 +12,10 @@ namespace quadctl::sim {
 
 /// The controller `config.kind` names, configured from `config` (throws InvalidArgument).
 std::unique_ptr<Controller> make_controller(const ControllerConfig& config);
+/// As above; `true_rotor` (the plant's) is used only to report a motor-speed controller's
+/// estimates as physical values in logs (m_F kF with the true kF). The law never reads it.
+std::unique_ptr<Controller> make_controller(const ControllerConfig& config,
+                                            const RotorParamsd& true_rotor);
 
 /// Hover: a constant reference. Waypoints: minimum snap through the positions and velocities
 /// (acceleration and jerk zero at the first and last waypoint), yaw minimum jerk with zero rate
@@ -19,7 +23,8 @@ std::unique_ptr<Controller> make_controller(const ControllerConfig& config);
 /// InvalidArgument naming the waypoint field.
 std::shared_ptr<const Reference> make_reference(const ReferenceConfig& config);
 
-/// A Simulator with make_controller(config.controller) and make_reference(config.reference).
+/// A Simulator with make_controller(config.controller, config.vehicle.rotor) and
+/// make_reference(config.reference).
 Simulator make_simulator(const SimulationConfig& config);
 
 /// The paper's Section 4 scenario (paper-notes): full rigid-body model, m = 1 kg, the waypoint
