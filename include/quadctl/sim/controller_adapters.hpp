@@ -12,58 +12,97 @@
 
 namespace quadctl::sim {
 
-/// Theorem 1's adaptive controller (torque input). Internal state = estimates and command-filter
-/// states, ControllerState::kStateSize values.
-class AdaptiveBacksteppingAdapter final : public Controller {
+namespace detail {
+
+/// What both adaptive adapters share: the packed internal state (estimates, then command-filter
+/// states) and the sampled/continuous entry points. `Derived::convert(result, used_state)` turns
+/// the inner controller's result into a ControlOutput.
+template <typename InnerController, typename Derived>
+class AdaptiveAdapterBase : public Controller {
  public:
-  using Inner = AdaptiveBacksteppingControllerd;
-  using InternalState = Inner::InternalState;
+  using Inner = InnerController;
+  using InternalState = typename Inner::InternalState;
+  using StateVector = typename Inner::StateVector;
 
-  /// `initial` are the estimates reset() starts from (clamped into the projection bounds).
-  explicit AdaptiveBacksteppingAdapter(const Inner::Config& config,
-                                       const CoefficientEstimatesd& initial)
-      : controller_(config),
-        initial_(initial),
-        truth_(CoefficientEstimatesd::from_params(config.nominal)) {}
-  explicit AdaptiveBacksteppingAdapter(const Inner::Config& config = Inner::Config{})
-      : AdaptiveBacksteppingAdapter(config, CoefficientEstimatesd::from_params(config.nominal)) {}
-
-  const char* name() const noexcept override { return "adaptive_backstepping"; }
   const Inner& controller() const noexcept { return controller_; }
 
-  void set_true_parameters(const RigidBodyParamsd& truth) noexcept override {
-    truth_ = CoefficientEstimatesd::from_params(truth);
-  }
   void reset(const Measurement& measured, const FlatOutputd& reference) noexcept override {
     controller_.reset(initial_, measured.state, reference);
   }
   ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
                      double dt) noexcept override {
     const InternalState before = controller_.state();
-    return convert(controller_.step(measured.state, reference, dt), before);
+    return derived().convert(controller_.step(measured.state, reference, dt), before);
   }
   std::size_t internal_state_size() const noexcept override {
     return std::size_t(Inner::kStateSize);
   }
   void get_internal_state(double* out) const noexcept override {
-    Eigen::Map<Inner::StateVector> packed(out);
+    Eigen::Map<StateVector> packed(out);
     packed = controller_.state().to_vector();
   }
   void set_internal_state(const double* in) noexcept override {
-    controller_.set_state(InternalState::from_vector(Eigen::Map<const Inner::StateVector>(in)));
+    controller_.set_state(InternalState::from_vector(Eigen::Map<const StateVector>(in)));
   }
   ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
                         const double* internal) const noexcept override {
-    const InternalState s =
-        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
-    return convert(controller_.compute(measured.state, reference, s), s);
+    const InternalState s = InternalState::from_vector(Eigen::Map<const StateVector>(internal));
+    return derived().convert(controller_.compute(measured.state, reference, s), s);
   }
   void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
                            const double* internal, double* rate) const noexcept override {
-    const InternalState s =
-        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
-    Eigen::Map<Inner::StateVector> packed(rate);
+    const InternalState s = InternalState::from_vector(Eigen::Map<const StateVector>(internal));
+    Eigen::Map<StateVector> packed(rate);
     packed = controller_.adaptation_rate(measured.state, reference, s);
+  }
+
+ protected:
+  AdaptiveAdapterBase(const typename Inner::Config& config, const CoefficientEstimatesd& initial)
+      : controller_(config), initial_(initial) {}
+
+  /// Errors and attitude references of the shared laws (control/backstepping_laws.hpp).
+  static void fill_tracking(const BacksteppingDiagnostics<double>& diagnostics,
+                            ControlDiagnostics& d) noexcept {
+    const TrackingErrors<double>& e = diagnostics.errors;
+    d.e1 = e.e1;
+    d.e2 = e.e2;
+    d.e3 = e.e3(), d.e4 = e.e4(), d.e5 = e.e5(), d.e6 = e.e6(), d.e7 = e.e7(), d.e8 = e.e8();
+    d.roll_ref = diagnostics.attitude.angle[0];
+    d.pitch_ref = diagnostics.attitude.angle[1];
+    d.roll_rate_ref = diagnostics.attitude.rate[0];
+    d.pitch_rate_ref = diagnostics.attitude.rate[1];
+  }
+
+  Inner controller_;
+  CoefficientEstimatesd initial_;
+
+ private:
+  const Derived& derived() const noexcept { return static_cast<const Derived&>(*this); }
+};
+
+}  // namespace detail
+
+/// Theorem 1's adaptive controller (torque input). Internal state = estimates and command-filter
+/// states, ControllerState::kStateSize values.
+class AdaptiveBacksteppingAdapter final
+    : public detail::AdaptiveAdapterBase<AdaptiveBacksteppingControllerd,
+                                         AdaptiveBacksteppingAdapter> {
+  using Base =
+      detail::AdaptiveAdapterBase<AdaptiveBacksteppingControllerd, AdaptiveBacksteppingAdapter>;
+  friend Base;
+
+ public:
+  /// `initial` are the estimates reset() starts from (clamped into the projection bounds).
+  explicit AdaptiveBacksteppingAdapter(const Inner::Config& config,
+                                       const CoefficientEstimatesd& initial)
+      : Base(config, initial), truth_(CoefficientEstimatesd::from_params(config.nominal)) {}
+  explicit AdaptiveBacksteppingAdapter(const Inner::Config& config = Inner::Config{})
+      : AdaptiveBacksteppingAdapter(config, CoefficientEstimatesd::from_params(config.nominal)) {}
+
+  const char* name() const noexcept override { return "adaptive_backstepping"; }
+
+  void set_true_parameters(const RigidBodyParamsd& truth) noexcept override {
+    truth_ = CoefficientEstimatesd::from_params(truth);
   }
 
  private:
@@ -73,80 +112,40 @@ class AdaptiveBacksteppingAdapter final : public Controller {
     out.wrench = r.command;
     out.report = r.report;
     ControlDiagnostics& d = out.diagnostics;
-    const TrackingErrors<double>& e = r.diagnostics.errors;
-    d.e1 = e.e1;
-    d.e2 = e.e2;
-    d.e3 = e.e3(), d.e4 = e.e4(), d.e5 = e.e5(), d.e6 = e.e6(), d.e7 = e.e7(), d.e8 = e.e8();
-    d.roll_ref = r.diagnostics.attitude.angle[0];
-    d.pitch_ref = r.diagnostics.attitude.angle[1];
-    d.roll_rate_ref = r.diagnostics.attitude.rate[0];
-    d.pitch_rate_ref = r.diagnostics.attitude.rate[1];
+    fill_tracking(r.diagnostics, d);
     d.estimates.mass = used.estimates.thrust;
     d.estimates.inertia = used.estimates.torque;
     d.estimates.rho = used.estimates.coupling;
     // V = V2 + V4 + V6 + V8 and W (control/lyapunov.hpp) against the true coefficients.
     const auto& config = controller_.config();
-    const LyapunovTerms<double> v =
-        lyapunov_terms(e, used.estimates, truth_, config.gains, config.adaptation);
+    const LyapunovTerms<double> v = lyapunov_terms(r.diagnostics.errors, used.estimates, truth_,
+                                                   config.gains, config.adaptation);
     d.lyapunov_v = v.total();
     d.lyapunov_w = v.dissipation();
     return out;
   }
 
-  Inner controller_;
-  CoefficientEstimatesd initial_;
   CoefficientEstimatesd truth_;
 };
 
 /// Section 3.3's motor-speed-input adaptive controller. Internal state as the torque form's
 /// (estimates in the controller's nominal-rotor units, then command-filter states); its output is
 /// four motor speeds, which the simulator applies to the true rotor directly.
-class AdaptiveMotorSpeedAdapter final : public Controller {
- public:
-  using Inner = AdaptiveMotorSpeedControllerd;
-  using InternalState = Inner::InternalState;
+class AdaptiveMotorSpeedAdapter final
+    : public detail::AdaptiveAdapterBase<AdaptiveMotorSpeedControllerd, AdaptiveMotorSpeedAdapter> {
+  using Base =
+      detail::AdaptiveAdapterBase<AdaptiveMotorSpeedControllerd, AdaptiveMotorSpeedAdapter>;
+  friend Base;
 
+ public:
   /// `initial` are paper-unit coefficients (m/kF, I/(d kF), I/kM, rho), e.g.
   /// motor_speed_coefficients(initial body, nominal rotor). `true_rotor` is used only to express
   /// the estimates as physical quantities in logs (m = m_F kF with the true kF).
   AdaptiveMotorSpeedAdapter(const Inner::Config& config, const CoefficientEstimatesd& initial,
                             const RotorParamsd& true_rotor)
-      : controller_(config), initial_(initial), true_rotor_(true_rotor) {}
+      : Base(config, initial), true_rotor_(true_rotor) {}
 
   const char* name() const noexcept override { return "adaptive_motor_speed"; }
-  const Inner& controller() const noexcept { return controller_; }
-
-  void reset(const Measurement& measured, const FlatOutputd& reference) noexcept override {
-    controller_.reset(initial_, measured.state, reference);
-  }
-  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
-                     double dt) noexcept override {
-    const InternalState before = controller_.state();
-    return convert(controller_.step(measured.state, reference, dt), before);
-  }
-  std::size_t internal_state_size() const noexcept override {
-    return std::size_t(Inner::kStateSize);
-  }
-  void get_internal_state(double* out) const noexcept override {
-    Eigen::Map<Inner::StateVector> packed(out);
-    packed = controller_.state().to_vector();
-  }
-  void set_internal_state(const double* in) noexcept override {
-    controller_.set_state(InternalState::from_vector(Eigen::Map<const Inner::StateVector>(in)));
-  }
-  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
-                        const double* internal) const noexcept override {
-    const InternalState s =
-        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
-    return convert(controller_.compute(measured.state, reference, s), s);
-  }
-  void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
-                           const double* internal, double* rate) const noexcept override {
-    const InternalState s =
-        InternalState::from_vector(Eigen::Map<const Inner::StateVector>(internal));
-    Eigen::Map<Inner::StateVector> packed(rate);
-    packed = controller_.adaptation_rate(measured.state, reference, s);
-  }
 
  private:
   ControlOutput convert(const Inner::Result& r, const InternalState& used) const noexcept {
@@ -156,14 +155,7 @@ class AdaptiveMotorSpeedAdapter final : public Controller {
     out.wrench = r.wrench(true_rotor_);  // eq (14) on the true rotor, for logs
     out.report = r.report;
     ControlDiagnostics& d = out.diagnostics;
-    const TrackingErrors<double>& e = r.diagnostics.errors;
-    d.e1 = e.e1;
-    d.e2 = e.e2;
-    d.e3 = e.e3(), d.e4 = e.e4(), d.e5 = e.e5(), d.e6 = e.e6(), d.e7 = e.e7(), d.e8 = e.e8();
-    d.roll_ref = r.diagnostics.attitude.angle[0];
-    d.pitch_ref = r.diagnostics.attitude.angle[1];
-    d.roll_rate_ref = r.diagnostics.attitude.rate[0];
-    d.pitch_rate_ref = r.diagnostics.attitude.rate[1];
+    fill_tracking(r.diagnostics, d);
     // Physical reading of the estimates on the true rotor: m_F kF, I_xw d kF, ..., rho.
     const CoefficientEstimatesd physical =
         physical_from_motor_speed(controller_.from_internal(used.estimates), true_rotor_);
@@ -173,8 +165,6 @@ class AdaptiveMotorSpeedAdapter final : public Controller {
     return out;
   }
 
-  Inner controller_;
-  CoefficientEstimatesd initial_;
   RotorParamsd true_rotor_;
 };
 
