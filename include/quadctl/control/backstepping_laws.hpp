@@ -245,8 +245,8 @@ class BacksteppingLaws {
     const auto& d = eval.diagnostics;
     const auto& ch = settings_.adaptation.channel;
     const Scalar thrust_scale = ch[0].dead_zone > Scalar(0)
-                                     ? detail::dead_zone_scale(d.errors.e2.norm(), ch[0].dead_zone)
-                                     : Scalar(1);  // skip the sqrt when no dead-zone is set
+                                    ? detail::dead_zone_scale(d.errors.e2.norm(), ch[0].dead_zone)
+                                    : Scalar(1);  // skip the sqrt when no dead-zone is set
     driver[0] = -d.nominal.thrust * d.e2_dot_thrust_axis * thrust_scale;
     for (int i = 0; i < 3; ++i) {
       const Scalar e = d.errors.rate[i];
