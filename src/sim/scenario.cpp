@@ -21,16 +21,6 @@ class ConstantReference final : public Reference {
   FlatOutputd out_;
 };
 
-class TrajectoryReference final : public Reference {
- public:
-  explicit TrajectoryReference(FlatTrajectory<double> trajectory)
-      : trajectory_(std::move(trajectory)) {}
-  FlatOutputd sample(double t) const noexcept override { return trajectory_.sample(t); }
-
- private:
-  FlatTrajectory<double> trajectory_;
-};
-
 }  // namespace
 
 std::unique_ptr<Controller> make_controller(const ControllerConfig& config) {
@@ -99,7 +89,7 @@ std::shared_ptr<const Reference> make_reference(const ReferenceConfig& config) {
                                              trajectory)) {
     throw InvalidArgument(e.within("reference"));
   }
-  return std::make_shared<TrajectoryReference>(std::move(trajectory));
+  return std::make_shared<SampledReference<FlatTrajectory<double>>>(std::move(trajectory));
 }
 
 Simulator make_simulator(const SimulationConfig& config) {

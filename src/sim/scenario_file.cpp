@@ -1227,30 +1227,6 @@ ReferenceDocument load_reference_file(const std::string& path,
   return doc;
 }
 
-namespace {
-
-template <typename Analytic>
-class AnalyticReference final : public Reference {
- public:
-  explicit AnalyticReference(const Analytic& reference) : reference_(reference) {}
-  FlatOutputd sample(double t) const noexcept override { return reference_.sample(t); }
-
- private:
-  Analytic reference_;
-};
-
-class TrajectoryReference final : public Reference {
- public:
-  explicit TrajectoryReference(FlatTrajectory<double> trajectory)
-      : trajectory_(std::move(trajectory)) {}
-  FlatOutputd sample(double t) const noexcept override { return trajectory_.sample(t); }
-
- private:
-  FlatTrajectory<double> trajectory_;
-};
-
-}  // namespace
-
 std::shared_ptr<const Reference> make_reference(const Scenario& scenario) {
   return make_reference(scenario.reference, scenario.source);
 }
@@ -1259,9 +1235,9 @@ std::shared_ptr<const Reference> make_reference(const ReferenceSpec& ref,
                                                 const std::string& source) {
   switch (ref.kind) {
     case ReferenceSpec::Kind::kHover:
-      return std::make_shared<AnalyticReference<HoverReference<double>>>(ref.hover);
+      return std::make_shared<SampledReference<HoverReference<double>>>(ref.hover);
     case ReferenceSpec::Kind::kCircle:
-      return std::make_shared<AnalyticReference<CircleReference<double>>>(ref.circle);
+      return std::make_shared<SampledReference<CircleReference<double>>>(ref.circle);
     case ReferenceSpec::Kind::kWaypoints:
       break;
   }
@@ -1270,7 +1246,7 @@ std::shared_ptr<const Reference> make_reference(const ReferenceSpec& ref,
     throw ScenarioError(source, 0, 0, "reference",
                         "the trajectory cannot be built: " + e.message());
   }
-  return std::make_shared<TrajectoryReference>(std::move(trajectory));
+  return std::make_shared<SampledReference<FlatTrajectory<double>>>(std::move(trajectory));
 }
 
 std::unique_ptr<Controller> make_controller(const Scenario& scenario) {

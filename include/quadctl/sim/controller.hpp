@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <utility>
 
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
@@ -94,6 +95,18 @@ class Reference {
  public:
   virtual ~Reference() = default;
   virtual FlatOutputd sample(double t) const noexcept = 0;
+};
+
+/// A Reference that owns any trajectory-layer object with `sample(t) const noexcept`
+/// (FlatTrajectory, HoverReference, CircleReference, ...).
+template <typename Source>
+class SampledReference final : public Reference {
+ public:
+  explicit SampledReference(Source source) : source_(std::move(source)) {}
+  FlatOutputd sample(double t) const noexcept override { return source_.sample(t); }
+
+ private:
+  Source source_;
 };
 
 /// The seam for a state estimator (VelocitySource::kEstimator). The simulator hands it every
