@@ -48,6 +48,11 @@ struct ControlOutput {
   Vector4d motor_speeds = Vector4d::Zero();  ///< kMotorSpeeds: commanded speeds [rpm]
   StepReport report;
   ControlDiagnostics diagnostics;
+  /// World-frame acceleration the command is meant to produce, F / m_hat R(Theta_meas) a3 - g a3
+  /// [m/s^2] in the controller's own estimates (zero at hover): the input of an input-driven
+  /// state estimator (estimation/mocap_estimator.hpp). Meaningful when has_commanded_acceleration.
+  Vector3d commanded_acceleration = Vector3d::Zero();
+  bool has_commanded_acceleration = false;
 };
 
 /// A controller as the simulator sees it. Every method the integrator calls is noexcept.
@@ -121,6 +126,13 @@ class StateEstimator {
   /// A motion-capture sample taken at `sample_time`, available now at `arrival_time`.
   virtual void on_motion_capture(double sample_time, double arrival_time,
                                  const Vector3d& position) noexcept = 0;
+  /// An IMU sample (z-x-y Euler angles, gyro body rates) taken at `sample_time`, available now at
+  /// `arrival_time`. Default: ignored (the measured state then carries the latest IMU values).
+  virtual void on_imu(double /*sample_time*/, double /*arrival_time*/, const Vector3d& /*euler*/,
+                      const Vector3d& /*body_rate*/) noexcept {}
+  /// The command issued at tick `time` and held until the next tick, as the world acceleration
+  /// the controller expects it to produce (ControlOutput::commanded_acceleration).
+  virtual void on_command(double /*time*/, const Vector3d& /*commanded_acceleration*/) noexcept {}
   /// The state for the controller at tick `time`; `measured` holds the sensor-level values
   /// (latest positions, IMU attitude and rates, velocity = 0) and is updated in place.
   virtual void estimate(double time, Measurement& measured) noexcept = 0;
