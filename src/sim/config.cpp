@@ -2,6 +2,7 @@
 #include "quadctl/sim/config.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace quadctl::sim {
 namespace {
@@ -114,10 +115,53 @@ ValidationError ImuConfig::check() const noexcept {
   return {};
 }
 
+ValidationError EstimatorConfig::check() const noexcept {
+  if (delay_s) {
+    if (auto e = check_non_negative("delay_s", *delay_s)) return e;
+    if (*delay_s > 1.0) return ValidationError::make("delay_s", *delay_s, "a delay <= 1 s");
+  }
+  if (position_noise_m) {
+    if (!(*position_noise_m >= kMinPositionNoise) || !(*position_noise_m <= 10.0)) {
+      return ValidationError::make("position_noise_m", *position_noise_m,
+                                   "a finite value in [1e-5, 10] m");
+    }
+  }
+  if (acceleration_noise_density) {
+    if (auto e = check_positive("acceleration_noise_density", *acceleration_noise_density)) {
+      return e;
+    }
+  }
+  if (disturbance_noise_density) {
+    if (auto e = check_non_negative("disturbance_noise_density", *disturbance_noise_density)) {
+      return e;
+    }
+  }
+  if (auto e = check_positive("initial_velocity_std", initial_velocity_std)) return e;
+  if (auto e = check_positive("gate_sigma", gate_sigma)) return e;
+  if (auto e = check_non_negative("gate_min_distance_m", gate_min_distance_m)) return e;
+  if (reset_after_rejections < 1) {
+    return ValidationError::make("reset_after_rejections", double(reset_after_rejections),
+                                 "an integer >= 1");
+  }
+  return {};
+}
+
 ValidationError SensorConfig::check() const noexcept {
   if (auto e = motion_capture.check()) return e.within("motion_capture");
   if (auto e = imu.check()) return e.within("imu");
+  if (velocity == VelocitySource::kEstimator) {
+    if (!motion_capture.enabled) {
+      return ValidationError::make("velocity", 1.0,
+                                   "motion_capture.enabled true when the velocity comes from the "
+                                   "estimator (it estimates from the motion-capture positions)");
+    }
+    if (auto e = estimator.check()) return e.within("estimator");
+  }
   return {};
+}
+
+double EstimatorConfig::believed_delay(const MotionCaptureConfig& channel) const noexcept {
+  return delay_s ? *delay_s : channel.delay_s;
 }
 
 ValidationError PayloadEvent::check() const noexcept {
@@ -181,6 +225,34 @@ ValidationError SimulationConfig::check() const noexcept {
   if (auto e = wind.check()) return e.within("wind");
   if (auto e = settings.check()) return e.within("settings");
   if (auto e = output.check()) return e.within("output");
+  if (settings.mode == ControlMode::kContinuous && sensors.velocity == VelocitySource::kEstimator) {
+    return ValidationError::make("sensors.velocity", 1.0,
+                                 "`true` when settings.mode is continuous (the estimator runs "
+                                 "at the sampled control ticks)");
+  }
+  if (sensors.velocity == VelocitySource::kEstimator &&
+      !(vehicle.initial_state.velocity.norm() <= 3.0 * sensors.estimator.initial_velocity_std)) {
+    return ValidationError::make("sensors.estimator.initial_velocity_std",
+                                 sensors.estimator.initial_velocity_std,
+                                 "a prior std >= |vehicle.initial_state.velocity| / 3 (the filter "
+                                 "starts at zero velocity)");
+  }
+  if (sensors.velocity == VelocitySource::kEstimator) {
+    // The estimator replays the commanded accelerations of the control intervals between a
+    // measurement's capture and now: that span must fit in its history (mocap_state_estimator).
+    const double delay = sensors.estimator.believed_delay(sensors.motion_capture);
+    const double span = (delay + 1.0 / sensors.motion_capture.rate_hz) * settings.control_rate_hz;
+    if (!(span + 2.0 <= double(EstimatorConfig::kHistoryCapacity))) {
+      ValidationError e = ValidationError::make(
+          "", delay,
+          "a delay whose replay span (delay + 1/motion_capture.rate) * control_rate fits the "
+          "estimator's history of 254 control intervals");
+      std::snprintf(e.field, sizeof(e.field), "%s",
+                    sensors.estimator.delay_s ? "sensors.estimator.delay_s"
+                                              : "sensors.motion_capture.delay_s");
+      return e;
+    }
+  }
   if (settings.mode == ControlMode::kContinuous &&
       (sensors.motion_capture.enabled || sensors.imu.enabled ||
        sensors.velocity == VelocitySource::kEstimator)) {

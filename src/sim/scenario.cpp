@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "quadctl/sim/controller_adapters.hpp"
+#include "quadctl/sim/mocap_state_estimator.hpp"
 #include "quadctl/trajectory/flat_trajectory.hpp"
 
 namespace quadctl::sim {
@@ -92,9 +93,15 @@ std::shared_ptr<const Reference> make_reference(const ReferenceConfig& config) {
   return std::make_shared<SampledReference<FlatTrajectory<double>>>(std::move(trajectory));
 }
 
+std::unique_ptr<StateEstimator> make_estimator(const SimulationConfig& config) {
+  if (config.sensors.velocity != VelocitySource::kEstimator) return nullptr;
+  if (auto e = config.sensors.check()) throw InvalidArgument(e.within("sensors").message());
+  return std::make_unique<MocapStateEstimator>(config.sensors);
+}
+
 Simulator make_simulator(const SimulationConfig& config) {
   return Simulator(config, make_controller(config.controller, config.vehicle.rotor),
-                   make_reference(config.reference));
+                   make_reference(config.reference), make_estimator(config));
 }
 
 SimulationConfig paper_section4_scenario() {

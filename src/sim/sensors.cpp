@@ -72,14 +72,16 @@ void SensorChannel::arrive(double t, std::vector<SensorSample>* arrived) {
   }
 }
 
-SensorSuite::SensorSuite(const SensorConfig& config, std::uint64_t seed, double t0, bool record)
+SensorSuite::SensorSuite(const SensorConfig& config, std::uint64_t seed, double t0, bool record,
+                         bool keep_imu_arrivals)
     : config_(config),
       mocap_(config.motion_capture.enabled, config.motion_capture.rate_hz,
              config.motion_capture.delay_s, split_mix(seed ^ 0x6D6F636170ULL), t0,
              SensorSample::Channel::kMotionCapture),
       imu_(config.imu.enabled, config.imu.rate_hz, config.imu.delay_s,
            split_mix(seed ^ 0x696D75ULL), t0, SensorSample::Channel::kImu),
-      record_(record) {}
+      record_(record),
+      keep_imu_(keep_imu_arrivals) {}
 
 void SensorSuite::prime(double t0, const Vector3d& position, const Vector3d& euler,
                         const Vector3d& body_rate) {
@@ -138,7 +140,7 @@ Measurement SensorSuite::measure(double t, const Vector3d& position, const Vecto
                                  const Vector3d& euler, const Vector3d& euler_rate,
                                  const Vector3d& body_rate) {
   mocap_.arrive(t, &arrived_mocap_);
-  imu_.arrive(t, nullptr);
+  imu_.arrive(t, keep_imu_ ? &arrived_imu_ : nullptr);
   Measurement m;
   m.state.velocity = velocity;
   m.state.position = mocap_.enabled() ? mocap_.current().first : position;
@@ -162,6 +164,13 @@ void SensorSuite::deliver_motion_capture(StateEstimator& estimator) {
     estimator.on_motion_capture(s.sample_time, s.arrival_time, s.first);
   }
   arrived_mocap_.clear();
+}
+
+void SensorSuite::deliver_imu(StateEstimator& estimator) {
+  for (const SensorSample& s : arrived_imu_) {
+    estimator.on_imu(s.sample_time, s.arrival_time, s.first, s.second);
+  }
+  arrived_imu_.clear();
 }
 
 }  // namespace quadctl::sim::detail

@@ -59,7 +59,9 @@ class SensorChannel {
 /// Both channels and the assembly of the controller's measurement.
 class SensorSuite {
  public:
-  SensorSuite(const SensorConfig& config, std::uint64_t seed, double t0, bool record);
+  /// `keep_imu_arrivals`: queue IMU arrivals for deliver_imu() (an estimator takes them).
+  SensorSuite(const SensorConfig& config, std::uint64_t seed, double t0, bool record,
+              bool keep_imu_arrivals = false);
 
   /// Prime both channels with the noise-free initial state (what the controller sees before the
   /// first sample has arrived).
@@ -74,6 +76,9 @@ class SensorSuite {
                       const Vector3d& euler, const Vector3d& euler_rate, const Vector3d& body_rate);
   /// Hand the motion-capture samples that arrived since the last call to the estimator.
   void deliver_motion_capture(StateEstimator& estimator);
+  /// Hand the IMU samples that arrived since the last call to the estimator (kept only when the
+  /// suite was built with `keep_imu_arrivals`).
+  void deliver_imu(StateEstimator& estimator);
 
   std::vector<SensorSample>& recorded() noexcept { return recorded_; }
 
@@ -81,6 +86,7 @@ class SensorSuite {
   SensorConfig config_;
   SensorChannel mocap_, imu_;
   bool record_;
+  bool keep_imu_;
   std::vector<SensorSample> arrived_mocap_, arrived_imu_, recorded_;
 };
 

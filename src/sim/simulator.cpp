@@ -363,6 +363,8 @@ class Simulator::Impl {
   } phase_acc_;
   std::vector<PhaseSummary> phases_;
   double last_tick_time_ = 0.0;
+  EstimatorSummary estimator_summary_;
+  double estimator_sum_position_ = 0.0, estimator_sum_velocity_ = 0.0;
 };
 
 void Simulator::Impl::setup_cvode(double t0) {
@@ -506,13 +508,29 @@ void Simulator::Impl::tick(double t, double dt, bool keep_log, LogSink* sink, Ru
     held_ = actuate(out);
   } else {
     m = sensors_->measure(t, s.position, s.velocity, s.euler, s.euler_rate, s.body_rate);
-    if (estimator_ && config_.sensors.velocity == VelocitySource::kEstimator) {
+    const bool estimated = estimator_ && config_.sensors.velocity == VelocitySource::kEstimator;
+    if (estimated) {
+      // The estimator buffers these and predicts to t before fusing them (controller.hpp).
+      sensors_->deliver_imu(*estimator_);
       sensors_->deliver_motion_capture(*estimator_);
       m.state.velocity.setZero();
       estimator_->estimate(t, m);
+      const Vector3d position_error = m.state.position - s.position;
+      const Vector3d velocity_error = m.state.velocity - s.velocity;
+      estimator_sum_position_ += position_error.squaredNorm();
+      estimator_sum_velocity_ += velocity_error.squaredNorm();
+      EstimatorSummary& es = estimator_summary_;
+      es.max_position_error = std::max(es.max_position_error, position_error.norm());
+      es.max_velocity_error = std::max(es.max_velocity_error, velocity_error.norm());
+      ++es.samples;
     }
     if (ticks_ == 0) controller_->reset(m, ref);
     out = controller_->step(m, ref, dt);
+    if (estimated) {
+      // The command held over [t, t + dt), as the acceleration the controller expects from it.
+      estimator_->on_command(
+          t, out.has_commanded_acceleration ? out.commanded_acceleration : Vector3d::Zero());
+    }
     held_ = actuate(out);
     // The right-hand side jumps only if the held command changed.
     command_changed_ = ticks_ == 0 || held_.squared_speeds != held_squared_;
@@ -627,9 +645,12 @@ RunResult Simulator::Impl::run(bool keep_log, LogSink* sink) {
   initial_step_hint_ = 0.0;
   phases_.clear();
   controller_->set_true_parameters(body_);
+  const bool estimated = estimator_ && config_.sensors.velocity == VelocitySource::kEstimator;
   sensors_ = std::make_unique<detail::SensorSuite>(config_.sensors, settings.seed, t0,
-                                                   config_.output.record_sensor_samples);
+                                                   config_.output.record_sensor_samples, estimated);
   if (estimator_) estimator_->reset(t0, config_.vehicle.initial_state);
+  estimator_summary_ = EstimatorSummary{};
+  estimator_sum_position_ = estimator_sum_velocity_ = 0.0;
 
   setup_cvode(t0);
   VectorView y(y_.get());
@@ -750,6 +771,16 @@ RunResult Simulator::Impl::run(bool keep_log, LogSink* sink) {
   result.phases = phases_;
   result.end_time = t;
   result.sensor_samples = std::move(sensors_->recorded());
+  if (estimated) {
+    EstimatorSummary& es = estimator_summary_;
+    if (es.samples > 0) {
+      es.rms_position_error = std::sqrt(estimator_sum_position_ / double(es.samples));
+      es.rms_velocity_error = std::sqrt(estimator_sum_velocity_ / double(es.samples));
+    }
+    es.has_counters = estimator_->counters(es.counters);
+    result.has_estimator = true;
+    result.estimator = es;
+  }
   return result;
 }
 

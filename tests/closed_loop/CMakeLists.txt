@@ -4,3 +4,14 @@ quadctl_add_test(closed_loop_robustness_test SOURCES robustness_test.cpp LABELS 
 quadctl_add_test(closed_loop_delay_margin_test SOURCES delay_margin_test.cpp LABELS closed_loop)
 quadctl_add_test(closed_loop_noise_drift_test SOURCES noise_drift_test.cpp LABELS closed_loop)
 quadctl_add_test(closed_loop_motor_speed_pickup_test SOURCES motor_speed_pickup_test.cpp LABELS closed_loop)
+
+# Estimator in the loop through the compiled simulator (needs quadctl::sim). The sanitizer build
+# runs a reduced set (2 of 10 seeds, the delay sweep's asserted point only): see the test's header.
+if(TARGET quadctl::sim)
+  quadctl_add_test(closed_loop_estimator_in_loop_test SOURCES estimator_in_loop_test.cpp
+    LIBS quadctl::sim LABELS closed_loop)
+  if(QUADCTL_SANITIZE)
+    target_compile_definitions(closed_loop_estimator_in_loop_test PRIVATE
+      QUADCTL_REDUCED_CLOSED_LOOP=1)
+  endif()
+endif()

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -140,10 +141,56 @@ struct ImuConfig {
   static constexpr double kPi = 3.14159265358979323846;
 };
 
+/// The flight computer's motion-capture state estimator (VelocitySource::kEstimator):
+/// estimation/mocap_estimator.hpp wrapped by sim::MocapStateEstimator. What it *believes* about
+/// the sensors may differ from the channels' truth (a wrong delay, a wrong noise level); empty
+/// optionals take the channel's value. docs/estimation.md, "Closed loop".
+struct EstimatorConfig {
+  /// Believed motion-capture delay [s]; empty: the channel's `delay_s`.
+  std::optional<double> delay_s;
+  /// Re-predict each measurement from its capture time to now (false: the naive filter).
+  bool compensate_delay = true;
+  /// Believed position noise std [m]; empty: the channel's `position_noise_m` (at least
+  /// kMinPositionNoise, the filter needs a positive measurement variance).
+  std::optional<double> position_noise_m;
+  /// Feed the controller's commanded world acceleration to the filter (input-driven model).
+  /// false: zero input and the constant-acceleration tuning MocapEstimatorParams::without_input().
+  bool use_commanded_acceleration = true;
+  /// sqrt(q_a) [m s^-1.5] and sqrt(q_d) [m s^-2.5], all axes; empty: the estimator's tuning for
+  /// the chosen input mode (0.03 / 0.3 with the commanded acceleration, 0.01 / 1.0 without).
+  std::optional<double> acceleration_noise_density;
+  std::optional<double> disturbance_noise_density;
+  /// Prior std of the velocity when the first measurement starts the filter (at zero velocity)
+  /// [m/s]. The default says the vehicle starts at rest, as a flight computer armed on the
+  /// ground knows; with a diffuse prior (the estimator's own 1 m/s) the first two 1 mm samples
+  /// 10 ms apart give a ~0.2 m/s velocity spike and a thrust dip at take-off. Must cover the
+  /// initial speed (>= |v0| / 3, SimulationConfig::check).
+  double initial_velocity_std = 0.05;
+  /// Innovation gate (MocapEstimatorParams): sigma multiple, floor [m], and the number of
+  /// consecutive rejections after which the filter re-initialises.
+  double gate_sigma = 8.0;
+  double gate_min_distance_m = 0.05;
+  int reset_after_rejections = 10;
+
+  /// Smallest usable believed noise (a noise-free channel is modelled with this std) [m].
+  static constexpr double kMinPositionNoise = 1e-5;
+  /// Control intervals the estimator buffers for delay compensation (its template capacity):
+  /// (believed delay + motion-capture period) x control rate must stay below it minus 2
+  /// (checked by SimulationConfig::check; 0.5 s at 500 Hz, 0.25 s at 1 kHz).
+  static constexpr int kHistoryCapacity = 256;
+
+  /// The delay the estimator assumes: `delay_s`, or the channel's.
+  double believed_delay(const MotionCaptureConfig& channel) const noexcept;
+
+  ValidationError check() const noexcept;
+};
+
 struct SensorConfig {
   MotionCaptureConfig motion_capture;
   ImuConfig imu;
   VelocitySource velocity = VelocitySource::kTrue;
+  /// Used when `velocity` is kEstimator (which needs the motion-capture channel enabled).
+  EstimatorConfig estimator;
 
   ValidationError check() const noexcept;
 #if QUADCTL_HAS_EXCEPTIONS

@@ -114,6 +114,22 @@ class SampledReference final : public Reference {
   Source source_;
 };
 
+/// What a state estimator reports for a run summary (StateEstimator::counters()): measurements
+/// used and rejected, for RunResult::estimator.
+struct EstimatorCounters {
+  long fused = 0;                ///< position samples used (including initialisation and resets)
+  long truncated = 0;            ///< of which fused with delay compensation cut short
+  long resets = 0;               ///< re-initialisations after persistent gate rejections
+  long rejected_non_finite = 0;  ///< position samples with NaN/Inf
+  long rejected_stamp = 0;       ///< repeated, older or future arrival stamps
+  long rejected_gate = 0;        ///< innovation beyond the gate
+  long imu_accepted = 0;         ///< IMU samples used
+  long imu_rejected = 0;         ///< IMU samples rejected (NaN/Inf, stamp)
+  long invalid_predictions = 0;  ///< predictions with a bad time or a non-finite command
+  long dropped = 0;              ///< arrivals lost because the pending storage was full
+  long rejected() const noexcept { return rejected_non_finite + rejected_stamp + rejected_gate; }
+};
+
 /// The seam for a state estimator (VelocitySource::kEstimator). The simulator hands it every
 /// motion-capture sample when it becomes available and asks for the controller's state at each
 /// tick; the estimator may replace any field of the measured state (typically the velocity, and
@@ -136,6 +152,8 @@ class StateEstimator {
   /// The state for the controller at tick `time`; `measured` holds the sensor-level values
   /// (latest positions, IMU attitude and rates, velocity = 0) and is updated in place.
   virtual void estimate(double time, Measurement& measured) noexcept = 0;
+  /// Counters for the run summary; false (the default) when the estimator keeps none.
+  virtual bool counters(EstimatorCounters& /*out*/) const noexcept { return false; }
 };
 
 }  // namespace quadctl::sim

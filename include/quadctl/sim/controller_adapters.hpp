@@ -3,16 +3,30 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include "quadctl/control/adaptive_backstepping.hpp"
 #include "quadctl/control/adaptive_motor_speed.hpp"
 #include "quadctl/control/baseline_controller.hpp"
 #include "quadctl/control/lyapunov.hpp"
+#include "quadctl/model/euler_zxy.hpp"
 #include "quadctl/sim/controller.hpp"
 
 namespace quadctl::sim {
 
 namespace detail {
+
+/// The world acceleration a thrust command is meant to produce in the controller's own model,
+/// (thrust / mass) R(euler) a3 - g a3 (eqs (8)-(10) with the measured attitude): the input of the
+/// input-driven state estimator. A mass that is not positive and finite gives zero (hover).
+inline Vector3d commanded_world_acceleration(double thrust, double mass, double gravity,
+                                             const Vector3d& euler) noexcept {
+  constexpr double kMinMass = 1e-9;  // [kg] guard of the division; estimates are bounded far above
+  if (!(mass > kMinMass) || !std::isfinite(thrust) || !euler.allFinite()) return Vector3d::Zero();
+  Vector3d a = (thrust / mass) * thrust_direction(euler);
+  a[2] -= gravity;
+  return a.allFinite() ? a : Vector3d::Zero();
+}
 
 /// What both adaptive adapters share: the packed internal state (estimates, then command-filter
 /// states) and the sampled/continuous entry points. `Derived::convert(result, used_state)` turns
@@ -32,7 +46,9 @@ class AdaptiveAdapterBase : public Controller {
   ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
                      double dt) noexcept override {
     const InternalState before = controller_.state();
-    return derived().convert(controller_.step(measured.state, reference, dt), before);
+    ControlOutput out = derived().convert(controller_.step(measured.state, reference, dt), before);
+    derived().fill_commanded_acceleration(measured, before, out);
+    return out;
   }
   std::size_t internal_state_size() const noexcept override {
     return std::size_t(Inner::kStateSize);
@@ -47,7 +63,9 @@ class AdaptiveAdapterBase : public Controller {
   ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
                         const double* internal) const noexcept override {
     const InternalState s = InternalState::from_vector(Eigen::Map<const StateVector>(internal));
-    return derived().convert(controller_.compute(measured.state, reference, s), s);
+    ControlOutput out = derived().convert(controller_.compute(measured.state, reference, s), s);
+    derived().fill_commanded_acceleration(measured, s, out);
+    return out;
   }
   void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
                            const double* internal, double* rate) const noexcept override {
@@ -125,6 +143,17 @@ class AdaptiveBacksteppingAdapter final
     return out;
   }
 
+  /// F / m_hat R(Theta_meas) a3 - g a3 with the clamped thrust and mass estimate the command
+  /// used (eq (16): F = m_hat Fbar, so this is Fbar's vertical part plus the thrust clamp).
+  void fill_commanded_acceleration(const Measurement& measured, const InternalState& used,
+                                   ControlOutput& out) const noexcept {
+    const auto& config = controller_.config();
+    const double mass = controller_.laws().clamped(used.estimates).thrust;
+    out.commanded_acceleration = detail::commanded_world_acceleration(
+        out.wrench.thrust, mass, config.nominal.gravity, measured.state.euler);
+    out.has_commanded_acceleration = true;
+  }
+
   CoefficientEstimatesd truth_;
 };
 
@@ -163,6 +192,19 @@ class AdaptiveMotorSpeedAdapter final
     d.estimates.inertia = physical.torque;
     d.estimates.rho = physical.coupling;
     return out;
+  }
+
+  /// In the controller's own units: the nominal rotor's thrust of the commanded (saturated)
+  /// speeds over the estimated mass in nominal-rotor units, kF_nom sum w^2 / (m_F kF_nom) =
+  /// sum w^2 / m_F_hat (eq (49)), times R(Theta_meas) a3, minus g a3.
+  void fill_commanded_acceleration(const Measurement& measured, const InternalState& used,
+                                   ControlOutput& out) const noexcept {
+    const auto& config = controller_.config();
+    const double mass = controller_.laws().clamped(used.estimates).thrust;
+    const double thrust = config.rotor.thrust_coefficient * out.motor_speeds.squaredNorm();
+    out.commanded_acceleration = detail::commanded_world_acceleration(
+        thrust, mass, config.base.nominal.gravity, measured.state.euler);
+    out.has_commanded_acceleration = true;
   }
 
   RotorParamsd true_rotor_;
@@ -206,6 +248,10 @@ class BaselineAdapter final : public Controller {
     d.estimates.mass = nominal.mass;
     d.estimates.inertia = nominal.inertia;
     d.estimates.rho = nominal.rho();
+    // Its fixed model: (clamped) thrust over the nominal mass along the measured thrust axis.
+    out.commanded_acceleration = detail::commanded_world_acceleration(
+        r.command.thrust, nominal.mass, nominal.gravity, measured.state.euler);
+    out.has_commanded_acceleration = true;
     return out;
   }
 

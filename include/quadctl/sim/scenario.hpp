@@ -23,8 +23,14 @@ std::unique_ptr<Controller> make_controller(const ControllerConfig& config,
 /// InvalidArgument naming the waypoint field.
 std::shared_ptr<const Reference> make_reference(const ReferenceConfig& config);
 
-/// A Simulator with make_controller(config.controller, config.vehicle.rotor) and
-/// make_reference(config.reference).
+/// The flight computer's state estimator the sensor configuration asks for: a
+/// MocapStateEstimator (mocap_state_estimator.hpp) configured from config.sensors when
+/// config.sensors.velocity is kEstimator, otherwise null. Throws InvalidArgument naming the
+/// `sensors` field on an invalid sensor configuration.
+std::unique_ptr<StateEstimator> make_estimator(const SimulationConfig& config);
+
+/// A Simulator with make_controller(config.controller, config.vehicle.rotor),
+/// make_reference(config.reference) and make_estimator(config).
 Simulator make_simulator(const SimulationConfig& config);
 
 /// The paper's Section 4 scenario (paper-notes): full rigid-body model, m = 1 kg, the waypoint

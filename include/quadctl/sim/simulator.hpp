@@ -84,6 +84,18 @@ struct PhaseSummary {
   double peak_thrust = 0.0;     ///< max applied thrust [N]
 };
 
+/// How the flight computer's state estimator did (VelocitySource::kEstimator runs): its counters
+/// and the error of the state the controller was given, against the truth at each control tick.
+struct EstimatorSummary {
+  EstimatorCounters counters;       ///< StateEstimator::counters() at the end of the run
+  bool has_counters = false;        ///< the estimator keeps counters
+  long samples = 0;                 ///< control ticks compared
+  double rms_position_error = 0.0;  ///< sqrt(mean |p_hat - p|^2) [m]
+  double max_position_error = 0.0;  ///< [m]
+  double rms_velocity_error = 0.0;  ///< sqrt(mean |v_hat - v|^2) [m/s]
+  double max_velocity_error = 0.0;  ///< [m/s]
+};
+
 /// The result of a run.
 struct RunResult {
   std::vector<PhaseSummary> phases;
@@ -92,6 +104,8 @@ struct RunResult {
   std::vector<LogRow> log;                   ///< kept when Simulator::run(true); otherwise empty
   std::vector<SensorSample> sensor_samples;  ///< when OutputConfig::record_sensor_samples
   double end_time = 0.0;
+  bool has_estimator = false;  ///< a StateEstimator fed the controller (velocity `estimator`)
+  EstimatorSummary estimator;  ///< when has_estimator
 };
 
 /// Writes the summary (phases, events, statistics) as JSON. Non-finite numbers become null.

@@ -1,0 +1,268 @@
+// Estimator in the loop (issue 8): the Section 4 pick-up flown through the real simulator
+// (CVODE, full rigid-body plant, 500 Hz control) on realistic sensing — motion capture 100 Hz,
+// 8.33 ms, 1 mm; IMU 1 kHz, 1 ms, 0.1 deg, 0.005 rad/s — with position and velocity from the
+// flight computer's MocapStateEstimator (sim/mocap_state_estimator.hpp). The controller never
+// sees the true state. Every measured number is printed ("[estimator-loop] ...") for the docs.
+//
+// Definitions used below:
+// - stable: the run completes, every logged value is finite and |eta_d - eta| <= 0.1 m over
+//   [2, 35] s (the delay margin test's bound, tests/closed_loop/delay_margin_test.cpp);
+// - survives (delay sweep): stable through the whole pick-up run and the mass estimate never
+//   reaches its projection bounds [0.5, 2] kg (beyond the margin the loop does not diverge at
+//   once but limit-cycles on the projection; that is not tracking).
+//
+// The sanitizer build (QUADCTL_SANITIZE) is about 10x slower: it runs 2 of the 10 noise seeds and
+// checks the delay sweep's asserted point (60 ms, default preset, compensated) instead of the
+// bisections (QUADCTL_REDUCED_CLOSED_LOOP, set by tests/closed_loop/CMakeLists.txt). The
+// environment variable QUADCTL_FULL_CLOSED_LOOP=1 restores the full set there.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "quadctl/sim/mocap_state_estimator.hpp"
+#include "quadctl/sim/scenario.hpp"
+#include "quadctl/sim/simulator.hpp"
+
+namespace quadctl::sim {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kPickup = 10.0;      // [s] paper_section4_scenario()
+constexpr double kEnd = 35.0;         // [s]
+constexpr double kStableBound = 0.1;  // [m]
+
+bool reduced_set() {
+#ifdef QUADCTL_REDUCED_CLOSED_LOOP
+  const char* full = std::getenv("QUADCTL_FULL_CLOSED_LOOP");
+  return !(full != nullptr && std::string(full) == "1");
+#else
+  return false;
+#endif
+}
+
+/// The issue's realistic sensing on a configuration.
+void add_realistic_sensing(SimulationConfig& c) {
+  c.sensors.motion_capture.enabled = true;
+  c.sensors.motion_capture.rate_hz = 100.0;
+  c.sensors.motion_capture.delay_s = 8.33e-3;
+  c.sensors.motion_capture.position_noise_m = 1e-3;
+  c.sensors.imu.enabled = true;
+  c.sensors.imu.rate_hz = 1000.0;
+  c.sensors.imu.delay_s = 1e-3;
+  c.sensors.imu.attitude_noise_rad = 0.1 * kDeg;
+  c.sensors.imu.body_rate_noise_rad_s = 0.005;
+  c.sensors.velocity = VelocitySource::kEstimator;
+}
+
+enum class Form {
+  kTorque,              ///< Theorem 1 torque-input controller (the library default)
+  kMotorSpeed,          ///< Section 3.3 motor-speed controller, nominal rotor = true rotor
+  kMotorSpeedRotorOff,  ///< the same with its nominal kF, kM and d 30 % above the true ones
+};
+
+/// paper_section4_scenario() + realistic sensing, default (robust) preset of either form.
+SimulationConfig realistic_pickup(Form form, std::uint64_t seed) {
+  SimulationConfig c = paper_section4_scenario();
+  add_realistic_sensing(c);
+  c.settings.seed = seed;
+  if (form != Form::kTorque) {
+    c.controller.kind = ControllerKind::kAdaptiveMotorSpeed;
+    RotorParamsd nominal = c.vehicle.rotor;
+    if (form == Form::kMotorSpeedRotorOff) {
+      // As examples/scenarios/paper_pickup_motor_speed.yaml: its commanded acceleration is then
+      // in its own (wrong) units, sum w^2 / m_F_hat with the wrong kF folded into m_F.
+      nominal.thrust_coefficient *= 1.3;
+      nominal.moment_coefficient *= 1.3;
+      nominal.arm_length *= 1.3;
+    }
+    c.controller.motor_speed = AdaptiveMotorSpeedConfigd::robust(nominal);
+  }
+  return c;
+}
+
+/// Everything the criteria need, accumulated row by row (no stored log).
+class PickupMetrics final : public LogSink {
+ public:
+  explicit PickupMetrics(double true_kf, double mass_lower, double mass_upper)
+      : kf_(true_kf), lower_(mass_lower), upper_(mass_upper) {}
+
+  void on_row(const LogRow& r) override {
+    const double* begin = &r.time;
+    const double* end = begin + sizeof(LogRow) / sizeof(double);
+    static_assert(sizeof(LogRow) % sizeof(double) == 0, "LogRow holds doubles only");
+    if (!std::all_of(begin, end, [](double v) { return std::isfinite(v); })) finite = false;
+    const double ex = r.x_ref - r.x, ey = r.y_ref - r.y, ez = r.z_ref - r.z;
+    const double e2 = ex * ex + ey * ey + ez * ez;
+    if (r.time >= 2.0) max_error = std::max(max_error, std::sqrt(e2));
+    if (r.time >= 2.0 && r.time < kPickup) {
+      pre_sum += e2;
+      ++pre_n;
+    }
+    if (r.time >= kPickup) {
+      post_sum += e2;
+      ++post_n;
+      max_ez_post = std::max(max_ez_post, std::abs(ez));
+      if (!(std::abs(r.mass_hat - r.mass) <= 0.05 * r.mass)) last_outside_5 = r.time;
+    }
+    final_mass_hat = r.mass_hat;
+    final_mass = r.mass;
+    if (r.thrust < min_thrust) min_thrust_time = r.time;
+    if (r.thrust > max_thrust) max_thrust_time = r.time;
+    min_thrust = std::min(min_thrust, r.thrust);
+    if (r.time >= 0.1) min_thrust_after_startup = std::min(min_thrust_after_startup, r.thrust);
+    max_thrust = std::max(max_thrust, r.thrust);
+    for (double w : {r.w1, r.w2, r.w3, r.w4}) {
+      const double f = kf_ * w * w;
+      min_motor = std::min(min_motor, f);
+      max_motor = std::max(max_motor, f);
+    }
+    max_tilt = std::max({max_tilt, std::abs(r.phi), std::abs(r.theta)});
+    min_mass_hat = std::min(min_mass_hat, r.mass_hat);
+    max_mass_hat = std::max(max_mass_hat, r.mass_hat);
+    if ((static_cast<std::uint32_t>(r.flags) &
+         static_cast<std::uint32_t>(StatusFlag::kEstimateAtBound)) != 0U) {
+      ++at_bound_ticks;
+    }
+  }
+
+  double rms_pre() const { return pre_n > 0 ? std::sqrt(pre_sum / double(pre_n)) : 0.0; }
+  double rms_post() const { return post_n > 0 ? std::sqrt(post_sum / double(post_n)) : 0.0; }
+  /// Time after the pick-up from which the mass estimate stays within 5 % [s].
+  double settle_5() const { return std::max(0.0, last_outside_5 - kPickup); }
+  bool stable() const { return completed && finite && max_error <= kStableBound; }
+  bool bounds_touched() const {
+    return at_bound_ticks > 0 || !(min_mass_hat > lower_) || !(max_mass_hat < upper_);
+  }
+
+  bool completed = false;
+  bool finite = true;
+  double max_error = 0.0, pre_sum = 0.0, post_sum = 0.0, max_ez_post = 0.0;
+  long pre_n = 0, post_n = 0, at_bound_ticks = 0;
+  double last_outside_5 = kPickup, final_mass_hat = 0.0, final_mass = 0.0;
+  double min_thrust = 1e300, max_thrust = -1e300, min_motor = 1e300, max_motor = -1e300;
+  double min_thrust_time = 0.0, max_thrust_time = 0.0, min_thrust_after_startup = 1e300;
+  double max_tilt = 0.0, min_mass_hat = 1e300, max_mass_hat = -1e300;
+  RunResult result;
+
+ private:
+  double kf_, lower_, upper_;
+};
+
+PickupMetrics run(const SimulationConfig& c) {
+  const double nominal = c.controller.kind == ControllerKind::kAdaptiveMotorSpeed
+                             ? c.controller.motor_speed.base.nominal.mass
+                             : c.controller.adaptive.nominal.mass;
+  const AdaptiveBacksteppingConfigd& base = c.controller.kind == ControllerKind::kAdaptiveMotorSpeed
+                                                ? c.controller.motor_speed.base
+                                                : c.controller.adaptive;
+  PickupMetrics m(c.vehicle.rotor.thrust_coefficient, base.mass_lower_factor * nominal,
+                  base.mass_upper_factor * nominal);
+  Simulator sim = make_simulator(c);
+  try {
+    m.result = sim.run(false, &m);
+    m.completed = true;
+  } catch (const SimulationError& e) {
+    std::printf("[estimator-loop] run failed: %s\n", e.what());
+  }
+  return m;
+}
+
+void print_pickup(const char* name, std::uint64_t seed, const PickupMetrics& m) {
+  const EstimatorSummary& es = m.result.estimator;
+  std::printf(
+      "[estimator-loop] %s seed %llu: rms[2,10) %.3f mm, rms[10,35] %.3f mm, max|ez| after "
+      "pick-up %.2f mm, mass 5%% settle %.3f s, final m_hat %.4f (true %.3f, %.2f %%), thrust "
+      "[%.2f (t %.3f), %.2f (t %.3f)] N, motors [%.3f, %.3f] N, max tilt %.2f deg, at-bound ticks "
+      "%ld; estimate "
+      "error rms pos %.3f mm vel %.2f mm/s; fused %ld, rejected %ld, truncated %ld\n",
+      name, static_cast<unsigned long long>(seed), m.rms_pre() * 1e3, m.rms_post() * 1e3,
+      m.max_ez_post * 1e3, m.settle_5(), m.final_mass_hat, m.final_mass,
+      100.0 * (m.final_mass_hat - m.final_mass) / m.final_mass, m.min_thrust, m.min_thrust_time,
+      m.max_thrust, m.max_thrust_time, m.min_motor, m.max_motor, m.max_tilt / kDeg,
+      m.at_bound_ticks, es.rms_position_error * 1e3, es.rms_velocity_error * 1e3, es.counters.fused,
+      es.counters.rejected(), es.counters.truncated);
+}
+
+/// The issue's criteria for one realistic-sensing pick-up run. `thrust_floor_from` > 0 checks
+/// the 6 N floor only from that time on (see MotorSpeedFormRotorThirtyPercentOff).
+void expect_pickup_criteria(const PickupMetrics& m, double thrust_floor_from = 0.0) {
+  ASSERT_TRUE(m.stable()) << "completed " << m.completed << ", finite " << m.finite
+                          << ", max error " << m.max_error;
+  EXPECT_LE(m.rms_pre(), 4e-3);
+  EXPECT_LE(m.rms_post(), 7.5e-3);
+  EXPECT_LE(m.max_ez_post, 35e-3);
+  EXPECT_LE(m.settle_5(), 1.0);
+  EXPECT_LE(std::abs(m.final_mass_hat - m.final_mass), 0.02 * m.final_mass);
+  EXPECT_GE(thrust_floor_from > 0.0 ? m.min_thrust_after_startup : m.min_thrust, 6.0);
+  EXPECT_LE(m.max_thrust, 16.0);
+  EXPECT_GE(m.min_motor, 0.75);
+  EXPECT_LE(m.max_motor, 5.0);
+  EXPECT_LT(m.max_tilt, 3.0 * kDeg);
+  EXPECT_FALSE(m.bounds_touched());
+  ASSERT_TRUE(m.result.has_estimator);
+  EXPECT_EQ(m.result.estimator.counters.rejected(), 0);
+  EXPECT_EQ(m.result.estimator.counters.truncated, 0);
+}
+
+std::vector<std::uint64_t> seeds() {
+  if (reduced_set()) return {1, 2};
+  return {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+}
+
+class RealisticPickup : public testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(RealisticPickup, TorqueFormDefaultPresetMeetsTheIssueCriteria) {
+  const PickupMetrics m = run(realistic_pickup(Form::kTorque, GetParam()));
+  print_pickup("torque/default", GetParam(), m);
+  expect_pickup_criteria(m);
+}
+
+TEST_P(RealisticPickup, MotorSpeedFormDefaultPresetMeetsTheIssueCriteria) {
+  const PickupMetrics m = run(realistic_pickup(Form::kMotorSpeed, GetParam()));
+  print_pickup("motor-speed/default", GetParam(), m);
+  expect_pickup_criteria(m);
+}
+
+// Beyond the issue: the controller's rotor 30 % off. Its initial belief (0.8 kg on a rotor it
+// thinks 1.3 x stronger) already commands 0.8 g / 1.3 = 6.03 N at t = 0, so the 6 N floor is a
+// property of the initial estimate, not of the sensing: it is checked from 0.1 s on (measured
+// minimum 5.60-6.03 N in the first 40 ms, the filter's start-up; every other criterion as issued).
+TEST_P(RealisticPickup, MotorSpeedFormRotorThirtyPercentOff) {
+  const PickupMetrics m = run(realistic_pickup(Form::kMotorSpeedRotorOff, GetParam()));
+  print_pickup("motor-speed/rotor+30%", GetParam(), m);
+  std::printf("[estimator-loop] motor-speed/rotor+30%% seed %llu: min thrust from 0.1 s %.3f N\n",
+              static_cast<unsigned long long>(GetParam()), m.min_thrust_after_startup);
+  expect_pickup_criteria(m, 0.1);
+}
+
+// With the exact rotor the motor-speed controller is the torque controller
+// (adaptive_motor_speed.hpp header): the whole closed loop, estimator input included, must agree.
+// This checks the motor-speed adapter's commanded acceleration, sum w^2 / m_F_hat, against the
+// torque adapter's F / m_hat.
+TEST(RealisticPickupForms, MotorSpeedWithTheExactRotorFliesAsTheTorqueForm) {
+  const PickupMetrics torque = run(realistic_pickup(Form::kTorque, 3));
+  const PickupMetrics motor = run(realistic_pickup(Form::kMotorSpeed, 3));
+  std::printf(
+      "[estimator-loop] exact-rotor equivalence: rms[2,10) %.9g vs %.9g mm, final m_hat "
+      "%.12g vs %.12g\n",
+      torque.rms_pre() * 1e3, motor.rms_pre() * 1e3, torque.final_mass_hat, motor.final_mass_hat);
+  ASSERT_TRUE(torque.stable() && motor.stable());
+  EXPECT_NEAR(motor.rms_pre(), torque.rms_pre(), 1e-9);
+  EXPECT_NEAR(motor.rms_post(), torque.rms_post(), 1e-9);
+  EXPECT_NEAR(motor.final_mass_hat, torque.final_mass_hat, 1e-9);
+  EXPECT_NEAR(motor.result.estimator.rms_velocity_error, torque.result.estimator.rms_velocity_error,
+              1e-9);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, RealisticPickup, testing::ValuesIn(seeds()),
+                         [](const testing::TestParamInfo<std::uint64_t>& param_info) {
+                           return "seed" + std::to_string(param_info.param);
+                         });
+
+}  // namespace
+}  // namespace quadctl::sim
