@@ -96,7 +96,8 @@ int run_command(const std::string& scenario_path, const std::string& out_dir_opt
   config.output.csv_path.clear();  // the tool writes the files itself (streamed CSV)
   config.output.summary_path.clear();
 
-  quadctl::sim::Simulator simulator(config, std::move(controller), reference);
+  quadctl::sim::Simulator simulator(config, std::move(controller), reference,
+                                    quadctl::sim::make_estimator(config));
   make_directory(out_dir);
   if (fs::path(csv_path).has_parent_path())
     make_directory(fs::path(csv_path).parent_path().string());
