@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -135,6 +136,8 @@ class PickupMetrics final : public LogSink {
   /// Time after the pick-up from which the mass estimate stays within 5 % [s].
   double settle_5() const { return std::max(0.0, last_outside_5 - kPickup); }
   bool stable() const { return completed && finite && max_error <= kStableBound; }
+  double lower() const { return lower_; }
+  double upper() const { return upper_; }
   bool bounds_touched() const {
     return at_bound_ticks > 0 || !(min_mass_hat > lower_) || !(max_mass_hat < upper_);
   }
@@ -263,6 +266,177 @@ INSTANTIATE_TEST_SUITE_P(Seeds, RealisticPickup, testing::ValuesIn(seeds()),
                          [](const testing::TestParamInfo<std::uint64_t>& param_info) {
                            return "seed" + std::to_string(param_info.param);
                          });
+
+// --- Delay sweep -------------------------------------------------------------------------------
+
+enum class Preset { kDefault, kHighMargin, kPaperSimulation };
+
+const char* preset_name(Preset p) {
+  switch (p) {
+    case Preset::kDefault:
+      return "default";
+    case Preset::kHighMargin:
+      return "high_margin";
+    case Preset::kPaperSimulation:
+      return "paper_simulation";
+  }
+  return "?";
+}
+
+/// The realistic-sensing pick-up (seed 1) with the motion-capture delay `delay_ms` (believed
+/// exactly: the estimator's delay defaults to the channel's), torque form.
+PickupMetrics run_with_delay(Preset preset, bool compensate, int delay_ms, bool noisy = true) {
+  SimulationConfig c = realistic_pickup(Form::kTorque, 1);
+  if (!noisy) {
+    // Noise-free channels, the same filter (it still believes 1 mm): isolates the delay.
+    c.sensors.motion_capture.position_noise_m = 0.0;
+    c.sensors.imu.attitude_noise_rad = 0.0;
+    c.sensors.imu.body_rate_noise_rad_s = 0.0;
+    c.sensors.estimator.position_noise_m = 1e-3;
+  }
+  switch (preset) {
+    case Preset::kDefault:
+      c.controller.adaptive = AdaptiveBacksteppingConfigd::robust();
+      break;
+    case Preset::kHighMargin:
+      c.controller.adaptive = AdaptiveBacksteppingConfigd::high_margin();
+      break;
+    case Preset::kPaperSimulation:
+      c.controller.adaptive = AdaptiveBacksteppingConfigd::paper_simulation();
+      break;
+  }
+  c.sensors.motion_capture.delay_s = delay_ms * 1e-3;
+  c.sensors.estimator.compensate_delay = compensate;
+  return run(c);
+}
+
+bool survives(Preset preset, bool compensate, int delay_ms, bool noisy) {
+  const PickupMetrics m = run_with_delay(preset, compensate, delay_ms, noisy);
+  return m.stable() && !(m.min_mass_hat <= m.lower()) && !(m.max_mass_hat >= m.upper());
+}
+
+/// Largest delay in [0, hi] ms (1 ms grid) that survives, by bisection (survival assumed
+/// monotone in the delay over the range, as in delay_margin_test.cpp); -1 if none.
+int largest_surviving_delay(Preset preset, bool compensate, int hi, bool noisy) {
+  if (!survives(preset, compensate, 0, noisy)) return -1;
+  if (survives(preset, compensate, hi, noisy)) return hi;
+  int lo = 0;
+  while (hi - lo > 1) {
+    const int mid = (lo + hi) / 2;
+    (survives(preset, compensate, mid, noisy) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+struct SweepCase {
+  Preset preset;
+  bool compensate;
+  int search_limit_ms;  ///< bisection range [0, limit]
+  bool noisy;           ///< the issue's sensor noise (false: noise-free channels, same filter)
+  int expected;         ///< margin must be >= this; -1: must not survive at any delay
+};
+
+class DelaySweep : public testing::TestWithParam<SweepCase> {};
+
+TEST_P(DelaySweep, LargestSurvivingMotionCaptureDelay) {
+  const SweepCase& c = GetParam();
+  if (reduced_set())
+    GTEST_SKIP() << "sanitizer build: DelaySweepPoint.DefaultCompensatedSurvives60ms";
+  const int margin = largest_surviving_delay(c.preset, c.compensate, c.search_limit_ms, c.noisy);
+  std::printf(
+      "[estimator-loop] delay sweep: %s preset, %s compensation, %s: largest "
+      "motion-capture delay survived = %d ms\n",
+      preset_name(c.preset), c.compensate ? "with" : "without",
+      c.noisy ? "realistic noise" : "noise-free channels", margin);
+  RecordProperty("largest_delay_ms", margin);
+  if (c.expected < 0) {
+    EXPECT_EQ(margin, -1);
+  } else {
+    EXPECT_GE(margin, c.expected);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Presets, DelaySweep,
+    // The issue asks >= 60 ms for the default with compensation. The others record what was
+    // measured (docs/estimation.md): margins with some room below them, and the plain laws
+    // (paper_simulation: every gamma on, no leakage), which survive no delay at all — with the
+    // noise their inertia estimates walk to the bounds and the mass estimate bangs between its
+    // bounds; on noise-free channels the 17 rad/s filter's lag alone destabilises their lightly
+    // damped vertical mode (12 rad/s at damping 0.08, docs/theory.md).
+    testing::Values(SweepCase{Preset::kDefault, true, 128, true, 60},
+                    SweepCase{Preset::kDefault, false, 128, true, 20},
+                    SweepCase{Preset::kHighMargin, true, 128, true, 60},
+                    SweepCase{Preset::kHighMargin, false, 128, true, 30},
+                    SweepCase{Preset::kPaperSimulation, true, 64, true, -1},
+                    SweepCase{Preset::kPaperSimulation, false, 64, true, -1},
+                    SweepCase{Preset::kPaperSimulation, true, 64, false, -1},
+                    SweepCase{Preset::kPaperSimulation, false, 64, false, -1}),
+    [](const testing::TestParamInfo<SweepCase>& param_info) {
+      return std::string(preset_name(param_info.param.preset)) +
+             (param_info.param.compensate ? "_compensated" : "_uncompensated") +
+             (param_info.param.noisy ? "" : "_noise_free");
+    });
+
+// The asserted point on its own (the sanitizer build runs only this one of the sweep).
+TEST(DelaySweepPoint, DefaultCompensatedSurvives60ms) {
+  const PickupMetrics m = run_with_delay(Preset::kDefault, true, 60);
+  std::printf(
+      "[estimator-loop] default preset, 60 ms motion-capture delay, compensated: max |e| "
+      "over [2,35] %.2f mm, rms[2,10) %.3f mm, m_hat in [%.4f, %.4f]\n",
+      m.max_error * 1e3, m.rms_pre() * 1e3, m.min_mass_hat, m.max_mass_hat);
+  EXPECT_TRUE(m.stable());
+  EXPECT_GT(m.min_mass_hat, m.lower());
+  EXPECT_LT(m.max_mass_hat, m.upper());
+}
+
+// --- Hover with noise only --------------------------------------------------------------------
+
+/// 60 s hover at (0, 0, 1) m, starting there at rest with the estimates at the truth (the default
+/// controller's nominal vehicle is the true 1 kg one), no payload, realistic sensing: only the
+/// sensor noise moves anything. Mass estimate and position error over the whole run.
+TEST(RealisticHover, SixtySecondsOfNoiseKeepTheMassEstimateAndThePosition) {
+  {
+    SimulationConfig c = paper_section4_scenario();
+    add_realistic_sensing(c);
+    c.controller.use_initial_estimates = false;  // start at the (true) nominal values
+    c.reference = ReferenceConfig{};
+    c.reference.kind = ReferenceConfig::Kind::kHover;
+    c.reference.hover_position = Vector3d(0, 0, 1);
+    c.vehicle.initial_state.position = Vector3d(0, 0, 1);
+    c.events.clear();
+    c.settings.duration_s = 60.0;
+    c.settings.seed = 2024;
+    double sum = 0.0, mass_min = 1e300, mass_max = -1e300, max_error = 0.0;
+    long n = 0;
+    struct Sink final : LogSink {
+      std::function<void(const LogRow&)> f;
+      void on_row(const LogRow& r) override { f(r); }
+    } sink;
+    sink.f = [&](const LogRow& r) {
+      const double e2 = (r.x_ref - r.x) * (r.x_ref - r.x) + (r.y_ref - r.y) * (r.y_ref - r.y) +
+                        (r.z_ref - r.z) * (r.z_ref - r.z);
+      sum += e2;
+      ++n;
+      max_error = std::max(max_error, std::sqrt(e2));
+      mass_min = std::min(mass_min, r.mass_hat);
+      mass_max = std::max(mass_max, r.mass_hat);
+    };
+    Simulator sim = make_simulator(c);
+    const RunResult result = sim.run(false, &sink);
+    const double rms = std::sqrt(sum / double(n));
+    std::printf(
+        "[estimator-loop] hover 60 s, default preset, seed 2024: m_hat in [%.5f, %.5f] "
+        "kg, position error rms %.3f mm, max %.3f mm; estimate error rms pos %.3f mm vel "
+        "%.2f mm/s\n",
+        mass_min, mass_max, rms * 1e3, max_error * 1e3, result.estimator.rms_position_error * 1e3,
+        result.estimator.rms_velocity_error * 1e3);
+    EXPECT_EQ(n, 30001);
+    EXPECT_GE(mass_min, 0.98);
+    EXPECT_LE(mass_max, 1.02);
+    EXPECT_LE(rms, 1.5e-3);
+  }
+}
 
 }  // namespace
 }  // namespace quadctl::sim
