@@ -796,8 +796,43 @@ void read_reference(const Map& m, ReferenceSpec& ref, ReferenceConfig& config) {
 void read_sensors(const Map& m, SensorConfig& s) {
   const Reader& r = m.reader();
   if (m.has("velocity")) {
-    s.velocity = r.choice<VelocitySource>(m["velocity"], m.path("velocity"),
-                                          {{"true", VelocitySource::kTrue}});
+    s.velocity = r.choice<VelocitySource>(
+        m["velocity"], m.path("velocity"),
+        {{"true", VelocitySource::kTrue}, {"estimator", VelocitySource::kEstimator}});
+  }
+  if (m.has("estimator")) {
+    // The flight computer's estimator (docs/scenario-format.md, `sensors.estimator`); only
+    // meaningful with `velocity: estimator`.
+    const Map c(r, m["estimator"], m.path("estimator"),
+                {"delay", "compensate_delay", "position_noise", "use_commanded_acceleration",
+                 "acceleration_noise_density", "disturbance_noise_density", "initial_velocity_std",
+                 "gate_sigma", "gate_min_distance", "reset_after_rejections"});
+    if (s.velocity != VelocitySource::kEstimator) {
+      r.fail(m["estimator"], m.path("estimator"),
+             "allowed only with `sensors.velocity: estimator` (expected no `estimator` block when "
+             "the controller is given the true velocity)");
+    }
+    EstimatorConfig& e = s.estimator;
+    const auto optional_number = [&](const char* key, std::optional<double>& out,
+                                     const Range& range) {
+      if (c.has(key)) out = r.number(c[key], c.path(key), range);
+    };
+    optional_number("delay", e.delay_s, Range::closed(0.0, 1.0, "s"));
+    c.boolean("compensate_delay", e.compensate_delay);
+    optional_number("position_noise", e.position_noise_m,
+                    Range::closed(EstimatorConfig::kMinPositionNoise, 10.0, "m"));
+    c.boolean("use_commanded_acceleration", e.use_commanded_acceleration);
+    optional_number("acceleration_noise_density", e.acceleration_noise_density,
+                    Range::left_open(0.0, 1000.0, "m s^-1.5"));
+    optional_number("disturbance_noise_density", e.disturbance_noise_density,
+                    Range::closed(0.0, 1000.0, "m s^-2.5"));
+    c.number("initial_velocity_std", e.initial_velocity_std, Range::left_open(0.0, 100.0, "m/s"));
+    c.number("gate_sigma", e.gate_sigma, Range::left_open(0.0, 1e6, ""));
+    c.number("gate_min_distance", e.gate_min_distance_m, Range::closed(0.0, 100.0, "m"));
+    if (c.has("reset_after_rejections")) {
+      e.reset_after_rejections =
+          int(r.integer(c["reset_after_rejections"], c.path("reset_after_rejections"), 1, 1000000));
+    }
   }
   if (m.has("motion_capture")) {
     const Map c(r, m["motion_capture"], m.path("motion_capture"),
@@ -819,6 +854,11 @@ void read_sensors(const Map& m, SensorConfig& s) {
     c.number("delay", s.imu.delay_s, Range::closed(0.0, 1.0, "s"));
     c.number("attitude_noise", s.imu.attitude_noise_rad, Range::closed(0.0, 1.0, "rad"));
     c.number("body_rate_noise", s.imu.body_rate_noise_rad_s, Range::closed(0.0, 100.0, "rad/s"));
+  }
+  if (s.velocity == VelocitySource::kEstimator && !s.motion_capture.enabled) {
+    r.fail(m["velocity"], m.path("velocity"),
+           "expected `motion_capture: {enabled: true}` with `velocity: estimator` (the estimator "
+           "works from the motion-capture positions)");
   }
 }
 
@@ -1108,12 +1148,19 @@ Scenario interpret(YAML::Node root, const std::string& source, const std::string
                       "start_altitude", "altitude", "climb_start", "climb_duration"}),
                  s.reference, s.simulation.reference);
   if (top.has("sensors")) {
-    read_sensors(Map(r, top["sensors"], "sensors", {"velocity", "motion_capture", "imu"}),
-                 s.simulation.sensors);
+    read_sensors(
+        Map(r, top["sensors"], "sensors", {"velocity", "motion_capture", "imu", "estimator"}),
+        s.simulation.sensors);
   }
   read_settings(Map(r, top.required("simulation", "the `simulation` section"), "simulation",
                     {"mode", "control_rate", "start_time", "duration", "seed", "solver"}),
                 s.simulation.settings);
+  if (s.simulation.sensors.velocity == VelocitySource::kEstimator &&
+      s.simulation.settings.mode == ControlMode::kContinuous) {
+    r.fail(top["sensors"]["velocity"], "sensors.velocity",
+           "expected `true` when `simulation.mode` is continuous (the estimator runs at the "
+           "sampled control ticks), got `estimator`");
+  }
   if (top.has("events")) {
     read_events(r, top["events"], "events", s.simulation.settings, s.simulation.events);
   }

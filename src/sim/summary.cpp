@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <ostream>
 #include <string>
+#include <utility>
 
 #include "quadctl/sim/simulator.hpp"
 
@@ -222,6 +223,43 @@ void write_summary_json(std::ostream& out, const RunResult& result) {
   json.key("steps_per_tick");
   json.value(s.steps_per_tick());
   json.end_object();
+  if (result.has_estimator) {
+    const EstimatorSummary& e = result.estimator;
+    json.key("estimator");
+    json.begin_object();
+    json.key("samples");
+    json.value(e.samples);
+    json.key("rms_position_error");
+    json.value(e.rms_position_error);
+    json.key("max_position_error");
+    json.value(e.max_position_error);
+    json.key("rms_velocity_error");
+    json.value(e.rms_velocity_error);
+    json.key("max_velocity_error");
+    json.value(e.max_velocity_error);
+    if (e.has_counters) {
+      const EstimatorCounters& c = e.counters;
+      const std::pair<const char*, long> counters[] = {
+          {"fused", c.fused},
+          {"truncated", c.truncated},
+          {"resets", c.resets},
+          {"rejected_non_finite", c.rejected_non_finite},
+          {"rejected_stamp", c.rejected_stamp},
+          {"rejected_gate", c.rejected_gate},
+          {"imu_accepted", c.imu_accepted},
+          {"imu_rejected", c.imu_rejected},
+          {"invalid_predictions", c.invalid_predictions},
+          {"dropped", c.dropped}};
+      json.key("counters");
+      json.begin_object();
+      for (const auto& [name, value] : counters) {
+        json.key(name);
+        json.value(value);
+      }
+      json.end_object();
+    }
+    json.end_object();
+  }
   json.end_object();
   out << '\n';
 }
@@ -246,6 +284,24 @@ void write_summary_table(std::ostream& out, const RunResult& result) {
                 s.steps, s.steps_per_tick(), s.rhs_evaluations, s.reinitialisations,
                 s.control_ticks);
   out << line;
+  if (result.has_estimator) {
+    const EstimatorSummary& e = result.estimator;
+    std::snprintf(line, sizeof(line),
+                  "estimator: error vs truth rms %.3f mm (max %.3f), velocity rms %.2f mm/s (max "
+                  "%.2f)\n",
+                  e.rms_position_error * 1e3, e.max_position_error * 1e3,
+                  e.rms_velocity_error * 1e3, e.max_velocity_error * 1e3);
+    out << line;
+    if (e.has_counters) {
+      const EstimatorCounters& c = e.counters;
+      std::snprintf(line, sizeof(line),
+                    "estimator: %ld fused (%ld truncated), %ld rejected (non-finite %ld, stamp "
+                    "%ld, gate %ld), %ld resets, IMU %ld used / %ld rejected, %ld dropped\n",
+                    c.fused, c.truncated, c.rejected(), c.rejected_non_finite, c.rejected_stamp,
+                    c.rejected_gate, c.resets, c.imu_accepted, c.imu_rejected, c.dropped);
+      out << line;
+    }
+  }
 }
 
 }  // namespace quadctl::sim

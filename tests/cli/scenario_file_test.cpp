@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "quadctl/sim/mocap_state_estimator.hpp"
 #include "quadctl/sim/simulator.hpp"
 
 namespace quadctl::sim {
@@ -54,6 +55,10 @@ const ExampleCase kCases[] = {
     // Motor-speed form with kF, kM, d 30 % off: the logged mass is m_F kF with the true kF.
     {"paper_pickup_motor_speed.yaml",
      {{1.0, 0.04, 0.02, 1.0, -1.0, 0.0}, {1.2, 0.03, 0.012, 1.2, 3.0, 0.0}}},
+    // Section 4 on motion capture + IMU with the estimator in the loop. Measured: phase 0 max
+    // 15.5 mm (take-off), m_hat 0.9962; phase 1 max 26.6 mm, m_hat 1.2037, settle 0.49 s.
+    {"paper_pickup_realistic_sensing.yaml",
+     {{1.0, 0.03, 0.01, 1.0, 1.0, 0.0}, {1.2, 0.04, 0.012, 1.2, 1.0, 0.0}}},
     // Measured: max 5.7 mm, m_hat 1.2710, settle 0.06 s.
     {"experiment_5_2_tracking.yaml", {{1.271, 0.02, 0.01, 1.271, 1.0, 0.0}}},
     // Measured: max 5.7 / 3.8 / 3.8 mm.
@@ -71,8 +76,18 @@ class ExampleScenario : public testing::TestWithParam<ExampleCase> {};
 TEST_P(ExampleScenario, RunsAndMeetsItsThresholds) {
   const ExampleCase& c = GetParam();
   const Scenario scenario = load_scenario_file(kExamples + c.file);
-  Simulator simulator(scenario.simulation, make_controller(scenario), make_reference(scenario));
+  Simulator simulator(scenario.simulation, make_controller(scenario), make_reference(scenario),
+                      make_estimator(scenario.simulation));
   const RunResult result = simulator.run();
+  EXPECT_EQ(result.has_estimator,
+            scenario.simulation.sensors.velocity == VelocitySource::kEstimator);
+  if (result.has_estimator) {
+    // Realistic sensing: the filter's estimate near the truth, nothing rejected or truncated.
+    EXPECT_LT(result.estimator.rms_position_error, 2e-3);
+    EXPECT_LT(result.estimator.rms_velocity_error, 0.04);
+    EXPECT_EQ(result.estimator.counters.rejected(), 0);
+    EXPECT_EQ(result.estimator.counters.truncated, 0);
+  }
   ASSERT_EQ(result.phases.size(), c.phases.size());
   ASSERT_EQ(result.events.size(), scenario.simulation.events.size());
   for (std::size_t i = 0; i < c.phases.size(); ++i) {
@@ -133,6 +148,49 @@ TEST(ScenarioFile, MinimalDocumentTakesDefaults) {
   ASSERT_TRUE(s.reference.waypoints[1].velocity.has_value());
   ASSERT_EQ(s.simulation.events.size(), 1u);
   EXPECT_DOUBLE_EQ(s.simulation.events[0].payload.mass, 0.2);
+}
+
+TEST(ScenarioFile, EstimatorBlockFillsTheEstimatorConfiguration) {
+  std::string text = kMinimal;
+  text += R"(sensors:
+  motion_capture: {enabled: true, rate: 120, delay: 0.01, position_noise: 0.002}
+  imu: {enabled: true, delay: 0.002}
+  velocity: estimator
+  estimator:
+    delay: 0.012
+    compensate_delay: false
+    use_commanded_acceleration: false
+    disturbance_noise_density: 2.5
+    initial_velocity_std: 0.5
+    gate_sigma: 6
+    gate_min_distance: 0.1
+    reset_after_rejections: 4
+)";
+  const Scenario s = load_scenario_string(text, "mem.yaml");
+  const SensorConfig& sensors = s.simulation.sensors;
+  ASSERT_EQ(sensors.velocity, VelocitySource::kEstimator);
+  const EstimatorConfig& e = sensors.estimator;
+  ASSERT_TRUE(e.delay_s.has_value());
+  EXPECT_DOUBLE_EQ(*e.delay_s, 0.012);
+  EXPECT_FALSE(e.compensate_delay);
+  EXPECT_FALSE(e.position_noise_m.has_value());  // not given: the channel's
+  EXPECT_FALSE(e.use_commanded_acceleration);
+  EXPECT_FALSE(e.acceleration_noise_density.has_value());
+  // What the flight computer's filter is built with.
+  const MocapEstimatorParamsd p = mocap_estimator_params(sensors);
+  EXPECT_DOUBLE_EQ(p.delay, 0.012);  // believed, not the channel's 0.01
+  EXPECT_FALSE(p.compensate_delay);
+  EXPECT_DOUBLE_EQ(p.position_noise_std[1], 0.002);  // the channel's noise
+  // without_input() tuning for q_a, the file's q_d.
+  EXPECT_DOUBLE_EQ(p.acceleration_noise_density[2],
+                   MocapEstimatorParamsd::without_input().acceleration_noise_density[2]);
+  EXPECT_DOUBLE_EQ(p.disturbance_noise_density[0], 2.5);
+  EXPECT_DOUBLE_EQ(p.initial_velocity_std, 0.5);
+  EXPECT_DOUBLE_EQ(p.gate_sigma, 6.0);
+  EXPECT_DOUBLE_EQ(p.gate_min_distance, 0.1);
+  EXPECT_EQ(p.reset_after_rejections, 4);
+  EXPECT_DOUBLE_EQ(p.imu_delay, 0.002);
+  EXPECT_NE(make_estimator(s.simulation), nullptr);
 }
 
 TEST(ScenarioFile, ErrorNamesFileLineColumnKeyValueAndExpectation) {

@@ -1,0 +1,17 @@
+# expect: invalid configuration: field `sensors.estimator.delay_s`: expected a delay whose replay span .* fits the estimator.s history of 254 control intervals, got 0.9
+vehicle:
+  mass: 1.0
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]
+controller:
+  type: adaptive_backstepping
+reference:
+  type: waypoints
+  waypoints:
+    - {t: 0, position: [0, 0, 0]}
+    - {t: 5, position: [0, 0, 1]}
+sensors:
+  motion_capture: {enabled: true}
+  velocity: estimator
+  estimator: {delay: 0.9}
+simulation:
+  duration: 5
