@@ -98,5 +98,70 @@ TEST(SimulationConfig, ValidateThrowsWithFieldValueAndExpectation) {
   }
 }
 
+TEST(SimulationConfig, EstimatorSettingsNameTheirField) {
+  SimulationConfig c = paper_section4_scenario();
+  c.sensors.motion_capture.enabled = true;
+  c.sensors.velocity = VelocitySource::kEstimator;
+  EXPECT_TRUE(c.check().ok()) << c.check().message();
+
+  SimulationConfig bad = c;
+  bad.sensors.motion_capture.enabled = false;  // nothing to estimate from
+  EXPECT_EQ(field_of(bad), "sensors.velocity");
+
+  bad = c;
+  bad.settings.mode = ControlMode::kContinuous;
+  EXPECT_EQ(field_of(bad), "sensors.velocity");
+
+  bad = c;
+  bad.sensors.estimator.delay_s = -0.01;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.delay_s");
+  bad = c;
+  bad.sensors.estimator.position_noise_m = 0.0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.position_noise_m");
+  bad = c;
+  bad.sensors.estimator.acceleration_noise_density = 0.0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.acceleration_noise_density");
+  bad = c;
+  bad.sensors.estimator.disturbance_noise_density = -1.0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.disturbance_noise_density");
+  bad = c;
+  bad.sensors.estimator.gate_sigma = 0.0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.gate_sigma");
+  bad = c;
+  bad.sensors.estimator.gate_min_distance_m = -1.0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.gate_min_distance_m");
+  bad = c;
+  bad.sensors.estimator.reset_after_rejections = 0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.reset_after_rejections");
+  bad = c;
+  bad.sensors.estimator.initial_velocity_std = 0.0;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.initial_velocity_std");
+
+  // A start in motion needs a prior that covers it.
+  bad = c;
+  bad.vehicle.initial_state.velocity = Vector3d(0.5, 0, 0);
+  EXPECT_EQ(field_of(bad), "sensors.estimator.initial_velocity_std");
+  bad.sensors.estimator.initial_velocity_std = 0.5;
+  EXPECT_TRUE(bad.check().ok());
+
+  // The replay span must fit the history: (delay + 1/rate) * control_rate + 2 <= 256.
+  bad = c;
+  bad.sensors.motion_capture.delay_s = 0.498;  // (0.498 + 0.01) * 500 = 254: fits exactly
+  EXPECT_TRUE(bad.check().ok()) << bad.check().message();
+  bad.sensors.motion_capture.delay_s = 0.5;
+  EXPECT_EQ(field_of(bad), "sensors.motion_capture.delay_s");
+  bad.sensors.estimator.delay_s = 0.1;  // the believed delay is what the filter replays
+  EXPECT_TRUE(bad.check().ok());
+  bad.sensors.estimator.delay_s = 0.6;
+  EXPECT_EQ(field_of(bad), "sensors.estimator.delay_s");
+  const std::string message = bad.check().message();
+  EXPECT_NE(message.find("254 control intervals"), std::string::npos) << message;
+
+  // Settings of an unused estimator are not checked.
+  bad = SimulationConfig{};
+  bad.sensors.estimator.gate_sigma = -1.0;
+  EXPECT_TRUE(bad.check().ok());
+}
+
 }  // namespace
 }  // namespace quadctl::sim

@@ -171,5 +171,94 @@ TEST(SensorSeam, EstimatorGetsEveryMotionCaptureSampleAndSetsTheVelocity) {
   EXPECT_EQ(r.log.back().vy_meas, 2.0);
 }
 
+/// Records the calls the simulator makes through the seam, in order.
+class RecordingEstimator final : public StateEstimator {
+ public:
+  void reset(double, const Stated&) noexcept override {}
+  void on_motion_capture(double, double arrival_time, const Vector3d&) noexcept override {
+    ok = ok && arrival_time <= last_tick + 2e-3 + 1e-9;  // arrived by the coming tick
+  }
+  void on_imu(double sample_time, double arrival_time, const Vector3d& euler,
+              const Vector3d&) noexcept override {
+    ok = ok && sample_time > last_imu && std::abs(arrival_time - sample_time - 1e-3) < 1e-12 &&
+         euler.allFinite();
+    last_imu = sample_time;
+    ++imu;
+  }
+  void on_command(double time, const Vector3d& acceleration) noexcept override {
+    // After the tick's estimate, once per tick, with the controller's value.
+    ok = ok && time == last_tick && !commanded;
+    commanded = true;
+    ++commands;
+    last_command = acceleration;
+  }
+  void estimate(double time, Measurement&) noexcept override {
+    ok = ok && (ticks == 0 || commanded) && time > last_tick - (ticks == 0 ? 1.0 : 0.0);
+    last_tick = time;
+    commanded = false;
+    ++ticks;
+  }
+  long imu = 0, ticks = 0, commands = 0;
+  double last_imu = -1.0, last_tick = 0.0;
+  bool commanded = true, ok = true;
+  Vector3d last_command = Vector3d::Constant(-1.0);
+};
+
+/// A controller that says which acceleration its command means.
+class AcceleratingController final : public Controller {
+ public:
+  const char* name() const noexcept override { return "accelerating"; }
+  void reset(const Measurement&, const FlatOutputd&) noexcept override {}
+  ControlOutput step(const Measurement&, const FlatOutputd&, double) noexcept override {
+    return output();
+  }
+  std::size_t internal_state_size() const noexcept override { return 0; }
+  void get_internal_state(double*) const noexcept override {}
+  void set_internal_state(const double*) noexcept override {}
+  ControlOutput compute(const Measurement&, const FlatOutputd&,
+                        const double*) const noexcept override {
+    return output();
+  }
+  void internal_state_rate(const Measurement&, const FlatOutputd&, const double*,
+                           double*) const noexcept override {}
+  bool has_ = true;
+
+ private:
+  ControlOutput output() const noexcept {
+    ControlOutput out;
+    out.wrench.thrust = 9.8;
+    out.commanded_acceleration = Vector3d(0.1, 0.2, 0.3);
+    out.has_commanded_acceleration = has_;
+    return out;
+  }
+};
+
+TEST(SensorSeam, EstimatorGetsEveryImuSampleAndEachTicksCommand) {
+  for (bool has : {true, false}) {
+    SimulationConfig c;
+    c.settings.duration_s = 0.5;
+    c.sensors.motion_capture.enabled = true;
+    c.sensors.imu.enabled = true;
+    c.sensors.velocity = VelocitySource::kEstimator;
+    auto estimator = std::make_unique<RecordingEstimator>();
+    RecordingEstimator* seen = estimator.get();
+    auto controller = std::make_unique<AcceleratingController>();
+    controller->has_ = has;
+    Simulator sim(c, std::move(controller), std::make_shared<testing::ConstantReference>(),
+                  std::move(estimator));
+    const RunResult r = sim.run();
+    // IMU samples at 0, 1 ms, ..: those arriving by 0.5 s (sampled by 0.499 s) = 500.
+    EXPECT_EQ(seen->imu, 500);
+    EXPECT_EQ(seen->ticks, 251);
+    EXPECT_EQ(seen->commands, 251);
+    EXPECT_TRUE(seen->ok);
+    // Without has_commanded_acceleration the estimator is told zero.
+    EXPECT_EQ(seen->last_command, has ? Vector3d(0.1, 0.2, 0.3) : Vector3d::Zero());
+    EXPECT_TRUE(r.has_estimator);
+    EXPECT_FALSE(r.estimator.has_counters);  // this estimator keeps none
+    EXPECT_EQ(r.estimator.samples, 251);
+  }
+}
+
 }  // namespace
 }  // namespace quadctl::sim
