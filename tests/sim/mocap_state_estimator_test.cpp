@@ -2,6 +2,9 @@
 // stamps with the believed delay, the start-up fallback, the input switch, pending-storage
 // overflow, bad samples through the seam, the parameter mapping from SensorConfig, and no heap
 // allocation on the per-tick path. The closed loop is in tests/closed_loop/estimator_in_loop_test.
+// clang-format off
+#include "support/eigen_no_malloc.hpp"  // before any Eigen header: counts allocations under NDEBUG
+// clang-format on
 #include "quadctl/sim/mocap_state_estimator.hpp"
 
 #include <gtest/gtest.h>
