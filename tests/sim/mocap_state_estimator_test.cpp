@@ -14,7 +14,6 @@
 #include <limits>
 #include <new>
 
-#include "support/eigen_no_malloc.hpp"  // first: before any Eigen header
 
 namespace {
 long g_allocations = 0;
