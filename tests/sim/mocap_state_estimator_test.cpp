@@ -15,6 +15,9 @@
 #include <new>
 
 
+// GCC cannot see that the replaced operator new below is malloc-based.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 namespace {
 long g_allocations = 0;
 }  // namespace
