@@ -267,6 +267,22 @@ INSTANTIATE_TEST_SUITE_P(Seeds, RealisticPickup, testing::ValuesIn(seeds()),
                            return "seed" + std::to_string(param_info.param);
                          });
 
+// The commanded acceleration is what makes the filter fast enough for the loop: with zero input
+// (use_commanded_acceleration false, the constant-acceleration tuning without_input()) the
+// default preset does not survive even the nominal 8.33 ms. A record, seed 1.
+TEST(RealisticPickupInput, WithoutTheCommandedAccelerationTheDefaultPresetDoesNotSurvive) {
+  SimulationConfig c = realistic_pickup(Form::kTorque, 1);
+  c.sensors.estimator.use_commanded_acceleration = false;
+  const PickupMetrics m = run(c);
+  std::printf(
+      "[estimator-loop] torque/default without the commanded acceleration, seed 1: max "
+      "|e| over [2,35] %.1f mm, m_hat in [%.3f, %.3f], estimate error rms pos %.2f mm vel "
+      "%.1f mm/s\n",
+      m.max_error * 1e3, m.min_mass_hat, m.max_mass_hat,
+      m.result.estimator.rms_position_error * 1e3, m.result.estimator.rms_velocity_error * 1e3);
+  EXPECT_FALSE(m.stable() && !m.bounds_touched());
+}
+
 // --- Delay sweep -------------------------------------------------------------------------------
 
 enum class Preset { kDefault, kHighMargin, kPaperSimulation };
