@@ -13,7 +13,8 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
-
+#include <string>
+#include <vector>
 
 // GCC cannot see that the replaced operator new below is malloc-based.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
