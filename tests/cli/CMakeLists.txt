@@ -52,6 +52,11 @@ quadctl_cli_test(cli_directory_as_file CODE 2 ARGS "run|${examples}" STDERR "sce
 quadctl_cli_test(cli_run_baseline CODE 0
   ARGS "run|${examples}/paper_pickup_baseline.yaml|--out|${work}/baseline|--set|simulation.duration=12"
   STDOUT "pickup.*log: .*summary: " FILE ${work}/baseline/summary.json)
+# The estimator in the loop through the tool: its two summary lines (3 s: 300 samples fused).
+quadctl_cli_test(cli_run_realistic_sensing CODE 0
+  ARGS "run|${examples}/paper_pickup_realistic_sensing.yaml|--out|${work}/realistic|--set|simulation.duration=3|--set|events[0].at_time=2"
+  STDOUT "estimator: error vs truth rms .*estimator: 300 fused \\(0 truncated\\), 0 rejected"
+  FILE ${work}/realistic/summary.json)
 # --set overrides are applied (the event moves, the duration changes: 3 s at 500 Hz = 1501 rows
 # plus the header) and validated like file values.
 quadctl_cli_test(cli_set_applied CODE 0

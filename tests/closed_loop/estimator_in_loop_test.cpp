@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -351,6 +352,12 @@ struct SweepCase {
   bool noisy;           ///< the issue's sensor noise (false: noise-free channels, same filter)
   int expected;         ///< margin must be >= this; -1: must not survive at any delay
 };
+
+/// Readable test names in ctest (instead of the struct's bytes).
+void PrintTo(const SweepCase& c, std::ostream* out) {
+  *out << preset_name(c.preset) << (c.compensate ? ", compensated" : ", uncompensated")
+       << (c.noisy ? "" : ", noise-free") << ", search [0, " << c.search_limit_ms << "] ms";
+}
 
 class DelaySweep : public testing::TestWithParam<SweepCase> {};
 
