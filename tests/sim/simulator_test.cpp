@@ -440,9 +440,20 @@ TEST(SimulatorSetup, RejectsMissingPiecesAndBadConfig) {
   EXPECT_THROW(Simulator(c, nullptr, std::make_shared<ConstantReference>()), InvalidArgument);
   EXPECT_THROW(Simulator(c, std::make_unique<PdHoverController>(), nullptr), InvalidArgument);
   c.sensors.velocity = VelocitySource::kEstimator;
-  EXPECT_THROW(
-      Simulator(c, std::make_unique<PdHoverController>(), std::make_shared<ConstantReference>()),
-      InvalidArgument);
+  c.sensors.motion_capture.enabled = true;  // a valid estimator configuration, but no estimator
+  try {
+    Simulator sim(c, std::make_unique<PdHoverController>(), std::make_shared<ConstantReference>());
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("StateEstimator"), std::string::npos) << e.what();
+  }
+  c.sensors.motion_capture.enabled = false;  // nothing to estimate from: the config is refused
+  try {
+    Simulator sim(c, std::make_unique<PdHoverController>(), std::make_shared<ConstantReference>());
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("sensors.velocity"), std::string::npos) << e.what();
+  }
   c = SimulationConfig{};
   c.settings.duration_s = -1.0;
   try {
