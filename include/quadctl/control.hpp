@@ -3,6 +3,7 @@
 
 #include "quadctl/control/adaptive_backstepping.hpp"
 #include "quadctl/control/adaptive_motor_speed.hpp"
+#include "quadctl/control/adaptive_position_controller.hpp"
 #include "quadctl/control/attitude_controller.hpp"
 #include "quadctl/control/backstepping_laws.hpp"
 #include "quadctl/control/baseline_controller.hpp"
