@@ -7,7 +7,7 @@
 # xdot = [0, 0, 0, -0.1, 0, 0, 0], ydot = [0, 0, -0.1, 0, -0.1, 0, 0] m/s; "ydot = zdot" is read
 # as the y list only, zdot = 0 (z is held constant while ydot is non-zero).
 name: experiment_5_2_tracking
-description: Section 5.2, tracking with uncertain mass (simulated, true-state sensing)
+description: Section 5.2, tracking with uncertain mass (simulated, experiment configuration)
 
 vehicle:
   model: rigid_body
@@ -25,17 +25,21 @@ vehicle:
   limit_motor_speeds: true
 
 controller:
-  type: adaptive_backstepping
-  # Section 5: k1 = diag(0.9, 1.6, 2.0), k2 = diag(6.1, 5.4, 5.0), mass adaptation rate 1.5, no
-  # inertia adaptation (the flight controller closed the attitude loop; here the Section 4 attitude
-  # gains are used). The printed mass bounds [0.8, 1.1] kg exclude the vehicle itself (1.195 kg), so
-  # the bounds are kept relative: [0.5, 2] x the nominal 1.195 kg.
-  preset: paper_experiment
+  # Section 5 experiment configuration (docs/theory.md, "Section 5 experiment configuration"): the
+  # adaptive position loop (Steps 1-2 with the mass law) at the motion-capture rate sends thrust
+  # and attitude set-points (eqs (61)-(62) with their rates as feed-forward) to a PX4-style
+  # attitude/rate loop at the IMU rate, whose wrench goes to the onboard allocator.
+  type: experiment_cascade
   nominal:
     mass: 1.195                    # what the controller is told: the bare quadrotor
     inertia: [3.2e-3, 3.2e-3, 5.0e-3]
-  bounds:
-    mass: [0.5, 2.0]
+  position:
+    # Section 5: k1 = diag(0.9, 1.6, 2.0), k2 = diag(6.1, 5.4, 5.0), mass adaptation rate 1.5,
+    # projection bounds [2/3, 4/3] x 1.195 kg = [0.797, 1.593] kg (the printed [0.8, 1.1] kg
+    # exclude the vehicle itself; docs/theory.md explains the choice).
+    preset: paper_experiment
+    rate: 100                      # Hz: positions reach the controller at 100 Hz
+  # attitude: PX4-style defaults of AttitudeControllerParams (nominal inertia from `nominal`).
 
 reference:
   type: waypoints
@@ -50,10 +54,13 @@ reference:
   # Yaw zero throughout (no yaw list).
 
 sensors:
-  # True-state sensing until the real-sensors issue adds the experiment's 100 Hz motion capture with
-  # 8.33 ms delay and the inner attitude loop (it will upgrade this file).
+  # Section 5 sensing: motion capture (OptiTrack) positions at 100 Hz with 8.33 ms delay and ~1 mm
+  # noise; IMU attitude and gyro at 1 kHz (1 ms, 0.1 deg, 0.005 rad/s). The velocity is the true
+  # one until the state estimator is wired into scenario files (then: `velocity: estimator`).
   velocity: true
+  motion_capture: {enabled: true, rate: 100, delay: 8.33e-3, position_noise: 1.0e-3}
+  imu: {enabled: true, rate: 1000, delay: 1.0e-3, attitude_noise: 1.745e-3, body_rate_noise: 0.005}
 
 simulation:
-  control_rate: 500
+  control_rate: 1000               # Hz: the inner loop runs at the IMU rate
   duration: 45

@@ -42,8 +42,20 @@ ValidationError VehicleConfig::check() const noexcept {
   return {};
 }
 
+ValidationError ExperimentCascadeConfig::check() const noexcept {
+  if (auto e = position.check()) return e.within("position");
+  if (auto e = attitude.check()) return e.within("attitude");
+  if (auto e = check_rate("position_rate_hz", position_rate_hz)) return e;
+  return {};
+}
+
 ValidationError ControllerConfig::check() const noexcept {
-  if (kind == ControllerKind::kAdaptiveBackstepping) {
+  if (kind == ControllerKind::kExperimentCascade) {
+    if (auto e = cascade.check()) return e.within("cascade");
+    if (use_initial_estimates) {
+      if (auto e = initial_estimates.check()) return e.within("initial_estimates");
+    }
+  } else if (kind == ControllerKind::kAdaptiveBackstepping) {
     if (auto e = adaptive.check()) return e.within("adaptive");
     if (use_initial_estimates) {
       if (auto e = initial_estimates.check()) return e.within("initial_estimates");
@@ -181,6 +193,27 @@ ValidationError SimulationConfig::check() const noexcept {
   if (auto e = wind.check()) return e.within("wind");
   if (auto e = settings.check()) return e.within("settings");
   if (auto e = output.check()) return e.within("output");
+  if (controller.kind == ControllerKind::kExperimentCascade) {
+    // Two loops at two rates with a PID integrator and a derivative filter: a sampled design.
+    if (settings.mode == ControlMode::kContinuous) {
+      return ValidationError::make("settings.mode", 1.0,
+                                   "`sampled` for the experiment cascade (its loops run at their "
+                                   "own rates; continuous mode is not supported)");
+    }
+    const double ratio = settings.control_rate_hz / controller.cascade.position_rate_hz;
+    const double whole = std::round(ratio);
+    if (!(whole >= 1.0) || std::abs(ratio - whole) > 1e-9 * whole) {
+      return ValidationError::make("controller.cascade.position_rate_hz",
+                                   controller.cascade.position_rate_hz,
+                                   "a rate that divides settings.control_rate_hz (the position "
+                                   "loop runs every k-th control tick)");
+    }
+    if (!(controller.cascade.attitude.max_dt >= 1.0 / settings.control_rate_hz)) {
+      return ValidationError::make("controller.cascade.attitude.max_dt",
+                                   controller.cascade.attitude.max_dt,
+                                   "at least the control period 1 / settings.control_rate_hz");
+    }
+  }
   if (settings.mode == ControlMode::kContinuous &&
       (sensors.motion_capture.enabled || sensors.imu.enabled ||
        sensors.velocity == VelocitySource::kEstimator)) {

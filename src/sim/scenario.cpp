@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "quadctl/sim/cascade_adapter.hpp"
 #include "quadctl/sim/controller_adapters.hpp"
 #include "quadctl/trajectory/flat_trajectory.hpp"
 
@@ -46,6 +47,11 @@ std::unique_ptr<Controller> make_controller(const ControllerConfig& config,
       const CoefficientEstimatesd initial =
           motor_speed_coefficients(body, config.motor_speed.rotor);
       return std::make_unique<AdaptiveMotorSpeedAdapter>(config.motor_speed, initial, true_rotor);
+    }
+    case ControllerKind::kExperimentCascade: {
+      const double initial = config.use_initial_estimates ? config.initial_estimates.mass
+                                                          : config.cascade.position.nominal.mass;
+      return std::make_unique<ExperimentCascadeAdapter>(config.cascade, initial);
     }
   }
   throw InvalidArgument("field `controller.kind`: expected a known controller kind, got " +

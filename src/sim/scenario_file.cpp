@@ -539,16 +539,155 @@ void read_limits(const Map& m, double& min_thrust, double& max_thrust, double& m
   }
 }
 
+Vector3d read_positive_vector(const Map& m, const char* key, const Vector3d& value,
+                              const Range& range) {
+  Vector3d out = value;
+  m.vector3(key, out, range);
+  return out;
+}
+
+/// `controller` of `type: experiment_cascade`: `position` (the adaptive position loop) and
+/// `attitude` (the inner loop) blocks; the controller-level adaptive keys do not apply.
+void read_cascade(const Map& m, const RigidBodyParamsd& nominal, std::string& preset_name,
+                  ControllerConfig& config) {
+  const Reader& r = m.reader();
+  for (const char* key :
+       {"preset", "thrust_law", "attitude_reference", "adaptation", "bounds", "projection",
+        "boundary_layer", "command_filter", "eq40_guard", "gains", "limits"}) {
+    m.forbid(key,
+             "the experiment cascade is configured in its `position` and `attitude` blocks "
+             "(e.g. `position: {preset: paper_experiment}`)");
+  }
+  ExperimentCascadeConfig& c = config.cascade;
+  c = ExperimentCascadeConfig{};
+  AdaptivePositionConfigd& p = c.position;
+  preset_name = "robust";
+  const std::initializer_list<const char*> position_keys = {
+      "preset",         "gains",        "adaptation", "bounds", "projection",
+      "boundary_layer", "thrust_input", "limits",     "rate"};
+  const bool has_position = m.has("position");
+  if (has_position) {
+    const Map pm(r, m["position"], m.path("position"), position_keys);
+    if (pm.has("preset")) {
+      enum class Preset { kRobust, kPaperExperiment };
+      const Preset preset = r.choice<Preset>(
+          pm["preset"], pm.path("preset"),
+          {{"robust", Preset::kRobust}, {"paper_experiment", Preset::kPaperExperiment}});
+      p = preset == Preset::kRobust ? AdaptivePositionConfigd::robust()
+                                    : AdaptivePositionConfigd::paper_experiment();
+      preset_name = pm["preset"].Scalar();
+    }
+    if (pm.has("gains")) {
+      const Map g(r, pm["gains"], pm.path("gains"), {"k1", "k2"});
+      const Range gain = Range::left_open(0.0, 1e4, "1/s");
+      g.vector3("k1", p.k1, gain);
+      g.vector3("k2", p.k2, gain);
+    }
+    if (pm.has("adaptation")) {
+      const Map a(r, pm["adaptation"], pm.path("adaptation"), {"mass"});
+      if (a.has("mass")) {
+        read_channel(Map(r, a["mass"], a.path("mass"), {"rate", "leakage", "dead_zone"}),
+                     p.mass_adaptation);
+      }
+    }
+    if (pm.has("bounds")) {
+      const Map b(r, pm["bounds"], pm.path("bounds"), {"mass"});
+      read_factor_pair(b, "mass", p.mass_lower_factor, p.mass_upper_factor, "mass");
+    }
+    if (pm.has("projection")) {
+      p.projection = r.choice<ProjectionKind>(
+          pm["projection"], pm.path("projection"),
+          {{"hard", ProjectionKind::kHard}, {"smooth", ProjectionKind::kSmooth}});
+    }
+    pm.number("boundary_layer", p.boundary_layer, Range::left_open(0.0, 0.5, "-"));
+    if (pm.has("thrust_input")) {
+      p.thrust_input = r.choice<ThrustInput>(
+          pm["thrust_input"], pm.path("thrust_input"),
+          {{"force", ThrustInput::kForce}, {"motor_speed", ThrustInput::kMotorSpeed}});
+    }
+    pm.number("rate", c.position_rate_hz, Range::left_open(0.0, kMaxControlRateHz, "Hz"));
+    if (pm.has("limits")) {
+      if (p.thrust_input == ThrustInput::kMotorSpeed) {
+        pm.forbid("limits",
+                  "the motor-speed form's output is bounded by the controller's "
+                  "`rotor.min_speed` and `rotor.max_speed`");
+      }
+      read_limits(Map(r, pm["limits"], pm.path("limits"), {"min_thrust", "max_thrust", "max_tilt"}),
+                  p.min_thrust, p.max_thrust, p.max_tilt);
+    }
+  }
+  // The controller's model: `nominal` (mass, gravity) and the allocator's `rotor` (the unit of
+  // the motor-speed form).
+  p.nominal = nominal;
+  p.rotor = config.nominal_rotor;
+  if (p.thrust_input == ThrustInput::kForce && !(p.max_thrust >= nominal.mass * nominal.gravity)) {
+    r.fail(has_position ? m["position"] : m.node(), m.path("position.limits.max_thrust"),
+           "expected a maximum thrust >= the nominal weight " +
+               std::to_string(nominal.mass * nominal.gravity) + " N, got " +
+               std::to_string(p.max_thrust) + " N");
+  }
+
+  AttitudeControllerParamsd& a = c.attitude;
+  a.nominal_inertia = nominal.inertia;  // default: what the controller is told
+  if (m.has("attitude")) {
+    const Map am(r, m["attitude"], m.path("attitude"),
+                 {"attitude_gain", "max_rate", "rate_p", "rate_i", "rate_d", "integrator_limit",
+                  "derivative_cutoff", "nominal_inertia", "max_torque", "max_dt"});
+    a.attitude_gain = read_positive_vector(am, "attitude_gain", a.attitude_gain,
+                                           Range::left_open(0.0, 1e4, "1/s"));
+    a.max_rate =
+        read_positive_vector(am, "max_rate", a.max_rate, Range::left_open(0.0, 1e3, "rad/s"));
+    a.rate_p = read_positive_vector(am, "rate_p", a.rate_p, Range::left_open(0.0, 1e5, "1/s"));
+    a.rate_i = read_positive_vector(am, "rate_i", a.rate_i, Range::closed(0.0, 1e6, "1/s^2"));
+    a.rate_d = read_positive_vector(am, "rate_d", a.rate_d, Range::closed(0.0, 1e3, "-"));
+    a.integrator_limit = read_positive_vector(am, "integrator_limit", a.integrator_limit,
+                                              Range::closed(0.0, 1e6, "rad/s^2"));
+    am.number("derivative_cutoff", a.derivative_cutoff, Range::left_open(0.0, 1e6, "rad/s"));
+    a.nominal_inertia = read_positive_vector(am, "nominal_inertia", a.nominal_inertia,
+                                             Range::left_open(0.0, 1000.0, "kg m^2"));
+    a.max_torque =
+        read_positive_vector(am, "max_torque", a.max_torque, Range::left_open(0.0, 1e4, "N m"));
+    am.number("max_dt", a.max_dt, Range::left_open(0.0, 10.0, "s"));
+  }
+  // The inner loop passes the position loop's thrust through: same limits.
+  const AdaptivePositionControllerd probe_limits = [&] {
+    AdaptivePositionConfigd checked = p;
+    if (auto e = checked.check()) {
+      r.fail(has_position ? m["position"] : m.node(), m.path("position"),
+             "invalid position loop: " + e.message());
+    }
+    return AdaptivePositionControllerd(checked);
+  }();
+  a.min_thrust = probe_limits.min_thrust();
+  a.max_thrust = probe_limits.max_thrust();
+  if (auto e = a.check()) {
+    r.fail(m.has("attitude") ? m["attitude"] : m.node(), m.path("attitude"),
+           "invalid attitude loop: " + e.message());
+  }
+
+  if (m.has("initial_estimates")) {
+    config.use_initial_estimates = true;
+    config.initial_estimates = nominal;
+    const Map e(r, m["initial_estimates"], m.path("initial_estimates"), {"mass"});
+    e.number("mass", config.initial_estimates.mass, Range::left_open(0.0, 1000.0, "kg"));
+  }
+  if (auto e = config.cascade.check()) {
+    r.fail(m.node(), m.path(), "invalid controller: " + e.message());
+  }
+}
+
 void read_controller(const Map& m, const VehicleConfig& vehicle, std::string& preset,
                      ControllerConfig& config) {
   const Reader& r = m.reader();
-  const YAML::Node type =
-      m.required("type", "`adaptive_backstepping`, `adaptive_motor_speed` or `baseline`");
+  const YAML::Node type = m.required(
+      "type",
+      "`adaptive_backstepping`, `adaptive_motor_speed`, `baseline` or `experiment_cascade`");
   config.kind =
       r.choice<ControllerKind>(type, m.path("type"),
                                {{"adaptive_backstepping", ControllerKind::kAdaptiveBackstepping},
                                 {"adaptive_motor_speed", ControllerKind::kAdaptiveMotorSpeed},
-                                {"baseline", ControllerKind::kBaseline}});
+                                {"baseline", ControllerKind::kBaseline},
+                                {"experiment_cascade", ControllerKind::kExperimentCascade}});
   const bool motor_speed = config.kind == ControllerKind::kAdaptiveMotorSpeed;
 
   // The controller's model of the vehicle: by default what the vehicle is before any event.
@@ -568,6 +707,13 @@ void read_controller(const Map& m, const VehicleConfig& vehicle, std::string& pr
   const char* const adaptive_only[] = {
       "preset",     "thrust_law",     "attitude_reference", "adaptation", "bounds",
       "projection", "boundary_layer", "command_filter",     "eq40_guard", "initial_estimates"};
+  if (config.kind == ControllerKind::kExperimentCascade) {
+    read_cascade(m, nominal, preset, config);
+    return;
+  }
+  for (const char* key : {"position", "attitude"}) {
+    m.forbid(key, "`position` and `attitude` configure `type: experiment_cascade` only");
+  }
   if (config.kind == ControllerKind::kBaseline) {
     for (const char* key : adaptive_only) {
       m.forbid(key,
@@ -1097,11 +1243,12 @@ Scenario interpret(YAML::Node root, const std::string& source, const std::string
       Map(r, top.required("vehicle", "the `vehicle` section"), "vehicle",
           {"model", "mass", "inertia", "gravity", "rotor", "limit_motor_speeds", "initial_state"}),
       s.simulation.vehicle);
-  read_controller(Map(r, top.required("controller", "the `controller` section"), "controller",
-                      {"type", "preset", "thrust_law", "attitude_reference", "gains", "adaptation",
-                       "bounds", "projection", "boundary_layer", "command_filter", "nominal",
-                       "initial_estimates", "rotor", "limits", "eq40_guard"}),
-                  s.simulation.vehicle, s.preset, s.simulation.controller);
+  read_controller(
+      Map(r, top.required("controller", "the `controller` section"), "controller",
+          {"type", "preset", "thrust_law", "attitude_reference", "gains", "adaptation", "bounds",
+           "projection", "boundary_layer", "command_filter", "nominal", "initial_estimates",
+           "rotor", "limits", "eq40_guard", "position", "attitude"}),
+      s.simulation.vehicle, s.preset, s.simulation.controller);
   read_reference(Map(r, top.required("reference", "the `reference` section"), "reference",
                      {"type", "position", "yaw", "waypoints", "yaw_rest_at_waypoints",
                       "position_order", "yaw_order", "center", "radius", "angular_rate", "phase",

@@ -9,6 +9,8 @@
 
 #include "quadctl/control/adaptive_backstepping.hpp"
 #include "quadctl/control/adaptive_motor_speed.hpp"
+#include "quadctl/control/adaptive_position_controller.hpp"
+#include "quadctl/control/attitude_controller.hpp"
 #include "quadctl/control/baseline_controller.hpp"
 #include "quadctl/core/error.hpp"
 #include "quadctl/core/types.hpp"
@@ -50,6 +52,23 @@ enum class ControllerKind : std::uint8_t {
   kAdaptiveBackstepping,  ///< Theorem 1 torque-input adaptive controller (the default)
   kBaseline,              ///< non-adaptive comparison controller, eqs (65)-(66)
   kAdaptiveMotorSpeed,    ///< Section 3.3 motor-speed-input adaptive controller
+  /// Section 5 experiment configuration: adaptive position loop (AdaptivePositionController) at
+  /// `cascade.position_rate_hz` sending thrust and attitude set-points to the PX4-style
+  /// AttitudeController at every control tick (sim/cascade_adapter.hpp). Sampled mode only.
+  kExperimentCascade,
+};
+
+/// The experiment cascade: outer adaptive position loop, inner attitude/rate loop.
+struct ExperimentCascadeConfig {
+  /// Position loop (gains, mass law, bounds, thrust limits; default: robust preset).
+  AdaptivePositionConfigd position;
+  /// Inner attitude/rate loop, run at every control tick (the IMU rate).
+  AttitudeControllerParamsd attitude;
+  /// Rate of the position loop [Hz]; must divide the control rate (default: the motion-capture
+  /// rate of Section 5).
+  double position_rate_hz = 100.0;
+
+  ValidationError check() const noexcept;
 };
 
 /// Controller choice with the control layer's own configuration structs, and what the
@@ -63,6 +82,10 @@ struct ControllerConfig {
   /// The motor-speed-input controller: the shared laws' settings (`motor_speed.base`) and the
   /// nominal rotor it starts from (`motor_speed.rotor`, its kF, kM, d are estimated in flight).
   AdaptiveMotorSpeedConfigd motor_speed;
+  /// The experiment cascade (kind kExperimentCascade); its nominal model is
+  /// `cascade.position.nominal`, its initial mass `initial_estimates.mass` when
+  /// `use_initial_estimates`.
+  ExperimentCascadeConfig cascade;
   /// Initial estimates of the adaptive controller. When `use_initial_estimates` is false the
   /// estimates start at `adaptive.nominal`.
   bool use_initial_estimates = false;

@@ -1,0 +1,189 @@
+// The paper's Section 5 experiment configuration as a sim::Controller: the adaptive position loop
+// (control/adaptive_position_controller.hpp) at its own rate sends thrust and attitude
+// set-points to the PX4-style attitude/rate loop (control/attitude_controller.hpp), which runs at
+// every control tick (the IMU rate) and outputs the wrench for the onboard allocator.
+// Header-only (no SUNDIALS). docs/theory.md, "Section 5 experiment configuration".
+#pragma once
+
+#include <cmath>
+
+#include "quadctl/control/adaptive_position_controller.hpp"
+#include "quadctl/control/attitude_controller.hpp"
+#include "quadctl/model/euler_zxy.hpp"
+#include "quadctl/sim/config.hpp"
+#include "quadctl/sim/controller.hpp"
+
+namespace quadctl::sim {
+
+/// Outer position loop + inner attitude loop.
+///
+/// Scheduling: the position loop runs on the first tick and then every k-th tick, k =
+/// round(1 / (position_rate_hz dt)) (the simulation validates that the rate divides the control
+/// rate), advancing its mass estimate over k dt. Between its updates the attitude set-point is
+/// extrapolated with its own feed-forward rate (first-order hold, Theta_d + Theta_dot_d (t - t_k)),
+/// so the angle and the rate the inner loop sees stay consistent; the thrust is held.
+///
+/// Output: the inner loop's wrench (thrust clamped to the position loop's limits, torque to
+/// max_torque) for the allocator, and the commanded world acceleration F / mhat R(Theta) a3 - g a3
+/// at the measured attitude of the tick.
+///
+/// Diagnostics: e1, e2 of the last position update; e3, e5, e7 = Theta - Theta_d (Euler angles
+/// against the extrapolated set-point), e4, e6, e8 = Omega - Omega_sp (body-rate error of the
+/// inner loop); roll/pitch set-point and rates; the mass estimate, the inner loop's nominal
+/// inertia; V = V2 of (19) and W = e1'k1e1 + e2'k2e2 against the true mass (when gamma_m > 0).
+///
+/// Continuous mode is rejected by SimulationConfig::check(). compute() and
+/// internal_state_rate() (internal state: the mass estimate) are still defined: compute() is the
+/// command step() would give at this instant from the packed estimate, on a copy of the inner
+/// loop, without advancing anything.
+class ExperimentCascadeAdapter final : public Controller {
+ public:
+  /// `initial_mass` [kg]: where the estimate starts at reset() (clamped into the bounds).
+  ExperimentCascadeAdapter(const ExperimentCascadeConfig& config, double initial_mass)
+      : config_(config),
+        position_(config.position),
+        attitude_(config.attitude),
+        initial_mass_(initial_mass),
+        true_mass_(config.position.nominal.mass) {}
+  explicit ExperimentCascadeAdapter(const ExperimentCascadeConfig& config = {})
+      : ExperimentCascadeAdapter(config, config.position.nominal.mass) {}
+
+  const char* name() const noexcept override { return "experiment_cascade"; }
+  const AdaptivePositionControllerd& position_loop() const noexcept { return position_; }
+  const AttitudeControllerd& attitude_loop() const noexcept { return attitude_; }
+
+  void set_true_parameters(const RigidBodyParamsd& truth) noexcept override {
+    true_mass_ = truth.mass;
+  }
+
+  void reset(const Measurement& /*measured*/, const FlatOutputd& /*reference*/) noexcept override {
+    position_.set_mass_estimate(initial_mass_);
+    attitude_.reset();
+    ticks_ = 0;
+    since_update_ = 0.0;
+    last_dt_ = 0.0;
+    held_ = PositionStepResult<double>{};
+  }
+
+  ControlOutput step(const Measurement& measured, const FlatOutputd& reference,
+                     double dt) noexcept override {
+    const long divider = divider_for(dt);
+    if (ticks_ % divider == 0) {
+      held_ = position_.step(measured.state, reference, double(divider) * dt);
+      since_update_ = 0.0;
+    }
+    ++ticks_;
+    const AttitudeSetpoint<double> sp = extrapolated(held_.setpoint, since_update_);
+    if (std::isfinite(dt) && dt > 0.0) {
+      since_update_ += dt;
+      last_dt_ = dt;
+    }
+    const AttitudeControlResult<double> inner =
+        attitude_.step(attitude_measurement(measured), sp, dt);
+    return convert(held_, sp, inner, measured, position_.mass_estimate());
+  }
+
+  std::size_t internal_state_size() const noexcept override { return 1; }
+  void get_internal_state(double* out) const noexcept override {
+    out[0] = position_.mass_estimate();
+  }
+  void set_internal_state(const double* in) noexcept override {
+    position_.set_mass_estimate(in[0]);
+  }
+  ControlOutput compute(const Measurement& measured, const FlatOutputd& reference,
+                        const double* internal) const noexcept override {
+    const double mass = clamp_finite(internal[0], position_.lower_bound(), position_.upper_bound());
+    const PositionStepResult<double> outer = position_.compute(measured.state, reference, mass);
+    AttitudeControllerd inner_copy = attitude_;
+    const double dt = last_dt_ > 0.0 ? last_dt_ : 1.0 / config_.position_rate_hz;
+    const AttitudeControlResult<double> inner =
+        inner_copy.step(attitude_measurement(measured), outer.setpoint, dt);
+    return convert(outer, outer.setpoint, inner, measured, mass);
+  }
+  void internal_state_rate(const Measurement& measured, const FlatOutputd& reference,
+                           const double* internal, double* rate) const noexcept override {
+    const double mass = clamp_finite(internal[0], position_.lower_bound(), position_.upper_bound());
+    rate[0] = position_.adaptation_rate(measured.state, reference, mass);
+  }
+
+ private:
+  long divider_for(double dt) const noexcept {
+    if (!(dt > 0.0) || !std::isfinite(dt)) return 1;
+    const double k = std::round(1.0 / (config_.position_rate_hz * dt));
+    return k >= 1.0 && k < 1e9 ? long(k) : 1;
+  }
+
+  // First-order hold of the attitude set-point between position updates.
+  static AttitudeSetpoint<double> extrapolated(const AttitudeSetpoint<double>& sp,
+                                               double elapsed) noexcept {
+    AttitudeSetpoint<double> out = sp;
+    out.euler += elapsed * sp.euler_rate;
+    return out;
+  }
+
+  static AttitudeMeasurement<double> attitude_measurement(const Measurement& m) noexcept {
+    AttitudeMeasurement<double> a;
+    a.euler = m.state.euler;
+    a.body_rate = m.body_rate;
+    return a;
+  }
+
+  ControlOutput convert(const PositionStepResult<double>& outer, const AttitudeSetpoint<double>& sp,
+                        const AttitudeControlResult<double>& inner, const Measurement& measured,
+                        double mass) const noexcept {
+    ControlOutput out;
+    out.kind = ControlOutput::Kind::kWrench;
+    out.wrench = inner.command;
+    out.report = outer.report;
+    out.report.merge(inner.report);
+    // F / mhat R(Theta_meas) a3 - g a3 with the thrust actually sent (eqs (8)-(10)).
+    const bool attitude_ok = measured.state.euler.allFinite();
+    if (attitude_ok && mass > 0.0 && std::isfinite(inner.command.thrust)) {
+      out.commanded_acceleration = AdaptivePositionControllerd::commanded_acceleration(
+          inner.command.thrust, mass, measured.state.euler, config_.position.nominal.gravity);
+      out.has_commanded_acceleration = true;
+    }
+    ControlDiagnostics& d = out.diagnostics;
+    const PositionLoopDiagnostics<double>& p = outer.diagnostics;
+    d.e1 = p.e1;
+    d.e2 = p.e2;
+    if (attitude_ok) {
+      const Vector3d angle_error = measured.state.euler - sp.euler;
+      d.e3 = angle_error[0], d.e5 = angle_error[1], d.e7 = angle_error[2];
+    }
+    const Vector3d rate_error = measured.body_rate - inner.rate_setpoint;
+    if (rate_error.allFinite()) d.e4 = rate_error[0], d.e6 = rate_error[1], d.e8 = rate_error[2];
+    d.roll_ref = sp.euler[0];
+    d.pitch_ref = sp.euler[1];
+    d.roll_rate_ref = sp.euler_rate[0];
+    d.pitch_rate_ref = sp.euler_rate[1];
+    d.estimates.mass = mass;
+    const Vector3d& inertia = config_.attitude.nominal_inertia;
+    d.estimates.inertia = inertia;
+    d.estimates.rho =
+        Vector3d((inertia[1] - inertia[2]) / inertia[0], (inertia[2] - inertia[0]) / inertia[1],
+                 (inertia[0] - inertia[1]) / inertia[2]);
+    // V2 of (19) and W2 = e1'k1e1 + e2'k2e2 (its derivative is -W2 on the design model with
+    // perfect attitude, docs/theory.md).
+    const AdaptivePositionConfigd& pc = config_.position;
+    d.lyapunov_v = 0.5 * p.e1.squaredNorm() + 0.5 * p.e2.squaredNorm();
+    if (pc.mass_adaptation.rate > 0.0 && true_mass_ > 0.0) {
+      const double m_tilde = true_mass_ - mass;
+      d.lyapunov_v += m_tilde * m_tilde / (2.0 * pc.mass_adaptation.rate * true_mass_);
+    }
+    d.lyapunov_w = p.e1.dot(pc.k1.cwiseProduct(p.e1)) + p.e2.dot(pc.k2.cwiseProduct(p.e2));
+    return out;
+  }
+
+  ExperimentCascadeConfig config_;
+  AdaptivePositionControllerd position_;
+  AttitudeControllerd attitude_;
+  double initial_mass_;
+  double true_mass_;
+  PositionStepResult<double> held_{};
+  long ticks_ = 0;
+  double since_update_ = 0.0;
+  double last_dt_ = 0.0;
+};
+
+}  // namespace quadctl::sim
