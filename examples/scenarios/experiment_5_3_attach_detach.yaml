@@ -69,4 +69,7 @@ sensors:
 
 simulation:
   control_rate: 1000               # Hz: the inner loop runs at the IMU rate
+  # Sensor noise changes the command at every tick: restarting CVODE there is measured 40 %
+  # cheaper than letting its error test find the jumps, at 1.3e-7 m from a 1e-10 run (5.3).
+  solver: {reinit_each_tick: true}
   duration: 85

@@ -54,16 +54,9 @@ const ExampleCase kCases[] = {
     // Motor-speed form with kF, kM, d 30 % off: the logged mass is m_F kF with the true kF.
     {"paper_pickup_motor_speed.yaml",
      {{1.0, 0.04, 0.02, 1.0, -1.0, 0.0}, {1.2, 0.03, 0.012, 1.2, 3.0, 0.0}}},
-    // Measured: max 5.7 mm, m_hat 1.2710, settle 0.06 s.
-    {"experiment_5_2_tracking.yaml", {{1.271, 0.02, 0.01, 1.271, 1.0, 0.0}}},
-    // Measured: max 5.7 / 3.8 / 3.8 mm.
-    {"experiment_5_3_attach_detach.yaml",
-     {{1.271, 0.02, 0.01, 1.271, 1.0, 0.0},
-      {1.321, 0.02, 0.01, 1.321, 1.0, 0.0},
-      {1.271, 0.02, 0.01, 1.271, 1.0, 0.0}}},
-    // Measured: phase 0 max 38 mm (start below the circle with zero velocity), phase 1 7.4 mm.
-    {"experiment_circle_attach.yaml",
-     {{1.271, 0.06, 0.01, 1.271, 1.0, 0.0}, {1.371, 0.02, 0.01, 1.371, 1.0, 0.0}}},
+    // The Section 5 scenarios (experiment_*.yaml) fly the experiment configuration with realistic
+    // sensing at 1 kHz; their runs and recovery checks are in
+    // tests/closed_loop/experiment_cascade_test.cpp (ExperimentScenarios below checks they load).
 };
 
 class ExampleScenario : public testing::TestWithParam<ExampleCase> {};
@@ -101,6 +94,113 @@ INSTANTIATE_TEST_SUITE_P(Examples, ExampleScenario, testing::ValuesIn(kCases),
                            name = name.substr(0, name.find('.'));
                            return name;
                          });
+
+// The Section 5 scenarios load as the experiment configuration with the paper's gains and sensing.
+TEST(ScenarioFile, ExperimentScenariosUseTheExperimentConfiguration) {
+  for (const char* file : {"experiment_5_2_tracking.yaml", "experiment_5_3_attach_detach.yaml",
+                           "experiment_circle_attach.yaml"}) {
+    SCOPED_TRACE(file);
+    const Scenario s = load_scenario_file(kExamples + file);
+    const ControllerConfig& c = s.simulation.controller;
+    EXPECT_EQ(c.kind, ControllerKind::kExperimentCascade);
+    EXPECT_EQ(s.preset, "paper_experiment");
+    EXPECT_EQ(c.cascade.position.k1, Vector3d(0.9, 1.6, 2.0));
+    EXPECT_EQ(c.cascade.position.k2, Vector3d(6.1, 5.4, 5.0));
+    EXPECT_DOUBLE_EQ(c.cascade.position.mass_adaptation.rate, 1.5);
+    EXPECT_DOUBLE_EQ(c.cascade.position.nominal.mass, 1.195);
+    EXPECT_DOUBLE_EQ(c.cascade.position_rate_hz, 100.0);
+    EXPECT_EQ(c.cascade.attitude.nominal_inertia, Vector3d(3.2e-3, 3.2e-3, 5.0e-3));
+    EXPECT_DOUBLE_EQ(s.simulation.settings.control_rate_hz, 1000.0);
+    const SensorConfig& sensors = s.simulation.sensors;
+    EXPECT_TRUE(sensors.motion_capture.enabled);
+    EXPECT_DOUBLE_EQ(sensors.motion_capture.rate_hz, 100.0);
+    EXPECT_DOUBLE_EQ(sensors.motion_capture.delay_s, 8.33e-3);
+    EXPECT_DOUBLE_EQ(sensors.motion_capture.position_noise_m, 1e-3);
+    EXPECT_TRUE(sensors.imu.enabled);
+    EXPECT_DOUBLE_EQ(sensors.imu.rate_hz, 1000.0);
+  }
+}
+
+// Every key of the experiment cascade reaches its field.
+TEST(ScenarioFile, ExperimentCascadeKeysAreRead) {
+  const char* const text = R"(vehicle:
+  mass: 1.3
+  inertia: [3.2e-3, 3.2e-3, 5.0e-3]
+  rotor: {max_speed: 9000}
+  initial_state: {position: [0, 0, 1]}
+controller:
+  type: experiment_cascade
+  nominal: {mass: 1.2, inertia: [3.0e-3, 3.1e-3, 4.0e-3]}
+  initial_estimates: {mass: 1.1}
+  position:
+    preset: paper_experiment
+    gains: {k1: [1, 2, 3], k2: [4, 5, 6]}
+    adaptation: {mass: {rate: 0.7, leakage: 0.01, dead_zone: 0.002}}
+    bounds: {mass: [0.8, 1.5]}
+    projection: smooth
+    boundary_layer: 0.1
+    limits: {max_thrust: 30, max_tilt: 0.8}
+    rate: 250
+  attitude:
+    attitude_gain: [7, 7, 3]
+    rate_p: [30, 31, 15]
+    rate_i: [100, 100, 50]
+    rate_d: [0.02, 0.02, 0]
+    max_rate: [4, 4, 3]
+    integrator_limit: [10, 10, 5]
+    derivative_cutoff: 150
+    max_torque: [0.4, 0.4, 0.08]
+    max_dt: 0.02
+reference: {type: hover, position: [0, 0, 1]}
+simulation: {duration: 1, control_rate: 1000}
+)";
+  const Scenario s = load_scenario_string(text, "cascade.yaml");
+  const ControllerConfig& c = s.simulation.controller;
+  ASSERT_EQ(c.kind, ControllerKind::kExperimentCascade);
+  const AdaptivePositionConfigd& p = c.cascade.position;
+  EXPECT_EQ(p.k1, Vector3d(1, 2, 3));
+  EXPECT_EQ(p.k2, Vector3d(4, 5, 6));
+  EXPECT_DOUBLE_EQ(p.mass_adaptation.rate, 0.7);
+  EXPECT_DOUBLE_EQ(p.mass_adaptation.leakage, 0.01);
+  EXPECT_DOUBLE_EQ(p.mass_adaptation.dead_zone, 0.002);
+  EXPECT_DOUBLE_EQ(p.mass_lower_factor, 0.8);
+  EXPECT_DOUBLE_EQ(p.mass_upper_factor, 1.5);
+  EXPECT_EQ(p.projection, ProjectionKind::kSmooth);
+  EXPECT_DOUBLE_EQ(p.boundary_layer, 0.1);
+  EXPECT_DOUBLE_EQ(p.max_thrust, 30.0);
+  EXPECT_DOUBLE_EQ(p.max_tilt, 0.8);
+  EXPECT_DOUBLE_EQ(p.nominal.mass, 1.2);  // `nominal` wins over the preset's 1.195 kg
+  EXPECT_DOUBLE_EQ(p.rotor.max_speed, 9000.0);
+  EXPECT_DOUBLE_EQ(c.cascade.position_rate_hz, 250.0);
+  EXPECT_TRUE(c.use_initial_estimates);
+  EXPECT_DOUBLE_EQ(c.initial_estimates.mass, 1.1);
+  const AttitudeControllerParamsd& a = c.cascade.attitude;
+  EXPECT_EQ(a.attitude_gain, Vector3d(7, 7, 3));
+  EXPECT_EQ(a.rate_p, Vector3d(30, 31, 15));
+  EXPECT_EQ(a.rate_i, Vector3d(100, 100, 50));
+  EXPECT_EQ(a.rate_d, Vector3d(0.02, 0.02, 0));
+  EXPECT_EQ(a.max_rate, Vector3d(4, 4, 3));
+  EXPECT_EQ(a.integrator_limit, Vector3d(10, 10, 5));
+  EXPECT_DOUBLE_EQ(a.derivative_cutoff, 150.0);
+  EXPECT_EQ(a.max_torque, Vector3d(0.4, 0.4, 0.08));
+  EXPECT_DOUBLE_EQ(a.max_dt, 0.02);
+  EXPECT_EQ(a.nominal_inertia, Vector3d(3.0e-3, 3.1e-3, 4.0e-3));  // from `nominal`
+  EXPECT_DOUBLE_EQ(a.max_thrust, 30.0);  // the inner loop passes the position loop's thrust
+  // The motor-speed form takes its limits from the controller's rotor.
+  std::string speed = text;
+  speed.replace(speed.find("    limits: {max_thrust: 30, max_tilt: 0.8}\n"),
+                std::string("    limits: {max_thrust: 30, max_tilt: 0.8}\n").size(),
+                "    thrust_input: motor_speed\n");
+  const Scenario m = load_scenario_string(speed, "cascade_speed.yaml");
+  EXPECT_EQ(m.simulation.controller.cascade.position.thrust_input, ThrustInput::kMotorSpeed);
+  EXPECT_NEAR(m.simulation.controller.cascade.attitude.max_thrust, 4 * 9000.0 * 9000.0 * 1.23e-7,
+              1e-9);
+  // Runs (short) and the run is finite.
+  Simulator simulator(s.simulation, make_controller(s), make_reference(s));
+  const RunResult result = simulator.run();
+  ASSERT_EQ(result.phases.size(), 1u);
+  EXPECT_LT(result.phases[0].max_position_error, 0.05);
+}
 
 // A minimal valid document; tests modify it.
 const char* const kMinimal = R"(vehicle:

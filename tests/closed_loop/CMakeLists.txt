@@ -4,3 +4,11 @@ quadctl_add_test(closed_loop_robustness_test SOURCES robustness_test.cpp LABELS 
 quadctl_add_test(closed_loop_delay_margin_test SOURCES delay_margin_test.cpp LABELS closed_loop)
 quadctl_add_test(closed_loop_noise_drift_test SOURCES noise_drift_test.cpp LABELS closed_loop)
 quadctl_add_test(closed_loop_motor_speed_pickup_test SOURCES motor_speed_pickup_test.cpp LABELS closed_loop)
+# The Section 5 experiments in the experiment configuration, through the real simulator and the
+# shipped scenario files (needs quadctl::sim).
+if(TARGET quadctl::sim)
+  quadctl_add_test(closed_loop_experiment_cascade_test SOURCES experiment_cascade_test.cpp
+    LIBS quadctl::sim LABELS closed_loop)
+  target_compile_definitions(closed_loop_experiment_cascade_test PRIVATE
+    QUADCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

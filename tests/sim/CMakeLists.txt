@@ -7,3 +7,4 @@ quadctl_add_test(sim_scenario_test SOURCES scenario_test.cpp LIBS quadctl::sim L
 quadctl_add_test(sim_sensors_test SOURCES sensors_test.cpp LIBS quadctl::sim LABELS sim)
 quadctl_add_test(sim_config_test SOURCES config_test.cpp LIBS quadctl::sim LABELS sim)
 quadctl_add_test(sim_log_test SOURCES log_test.cpp LIBS quadctl::sim LABELS sim)
+quadctl_add_test(sim_cascade_adapter_test SOURCES cascade_adapter_test.cpp LIBS quadctl::sim LABELS sim)
