@@ -130,18 +130,19 @@ TEST_P(ExperimentCascade, RecoversFromEveryMassChange) {
     SCOPED_TRACE(std::string(c.file) + " phase " + std::to_string(i));
     auto since = [](double t) {  // "never" when the quantity was never outside its band
       char text[32];
-      std::snprintf(text, sizeof(text), t < 0.0 ? "never" : "+%.3f s", t);
+      std::snprintf(text, sizeof(text), t < 0.0 ? "never" : "at +%.3f s", t);
       return std::string(text);
     };
     std::printf(
         "[ %s phase %zu ] t = [%.2f, %.2f] s, m %.3f -> %.3f kg: |e| max %.2f mm (after 1 s "
-        "%.2f mm), last > 5 mm at %s; mhat last outside 10 %% of the step at %s, outside 5 %% "
-        "of m at %s, range [%.4f, %.4f], end %.4f kg; tilt max %.2f deg; thrust "
+        "%.2f mm), last > 5 mm %s; mhat last outside 10 %% of the step %s, outside 5 %% "
+        "of m %s, range [%.4f, %.4f], end %.4f kg; tilt max %.2f deg; thrust "
         "[%.2f, %.2f] N; at bound %ld, saturated %ld\n",
         c.file, i, p.start, p.end, p.mass_before, p.mass_after, 1e3 * p.max_error,
-        1e3 * p.max_error_late, p.last_error_outside, p.last_mass_outside, p.last_mass_outside_5pct,
-        p.mass_min, p.mass_max, p.mass_end, p.max_tilt * 57.29578, p.thrust_min, p.thrust_max,
-        p.at_bound, p.saturated);
+        1e3 * p.max_error_late, since(p.last_error_outside).c_str(),
+        since(p.last_mass_outside).c_str(), since(p.last_mass_outside_5pct).c_str(), p.mass_min,
+        p.mass_max, p.mass_end, p.max_tilt * 57.29578, p.thrust_min, p.thrust_max, p.at_bound,
+        p.saturated);
     EXPECT_EQ(p.non_finite, 0);
     EXPECT_EQ(p.at_bound, 0);
     EXPECT_EQ(p.saturated, 0);
