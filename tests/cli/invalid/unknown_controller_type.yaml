@@ -1,4 +1,4 @@
-# expect: `controller.type`: expected one of `adaptive_backstepping`, `adaptive_motor_speed` or `baseline`, got `pid`
+# expect: `controller.type`: expected one of `adaptive_backstepping`, `adaptive_motor_speed`, `baseline` or `experiment_cascade`, got `pid`
 vehicle:
   mass: 1.0
   inertia: [3.2e-3, 3.2e-3, 5.0e-3]
