@@ -539,8 +539,8 @@ void read_limits(const Map& m, double& min_thrust, double& max_thrust, double& m
   }
 }
 
-Vector3d read_positive_vector(const Map& m, const char* key, const Vector3d& value,
-                              const Range& range) {
+/// `key` as a 3-vector in `range` when present, else `value`.
+Vector3d vector_or(const Map& m, const char* key, const Vector3d& value, const Range& range) {
   Vector3d out = value;
   m.vector3(key, out, range);
   return out;
@@ -633,20 +633,18 @@ void read_cascade(const Map& m, const RigidBodyParamsd& nominal, std::string& pr
     const Map am(r, m["attitude"], m.path("attitude"),
                  {"attitude_gain", "max_rate", "rate_p", "rate_i", "rate_d", "integrator_limit",
                   "derivative_cutoff", "nominal_inertia", "max_torque", "max_dt"});
-    a.attitude_gain = read_positive_vector(am, "attitude_gain", a.attitude_gain,
-                                           Range::left_open(0.0, 1e4, "1/s"));
-    a.max_rate =
-        read_positive_vector(am, "max_rate", a.max_rate, Range::left_open(0.0, 1e3, "rad/s"));
-    a.rate_p = read_positive_vector(am, "rate_p", a.rate_p, Range::left_open(0.0, 1e5, "1/s"));
-    a.rate_i = read_positive_vector(am, "rate_i", a.rate_i, Range::closed(0.0, 1e6, "1/s^2"));
-    a.rate_d = read_positive_vector(am, "rate_d", a.rate_d, Range::closed(0.0, 1e3, "-"));
-    a.integrator_limit = read_positive_vector(am, "integrator_limit", a.integrator_limit,
-                                              Range::closed(0.0, 1e6, "rad/s^2"));
+    a.attitude_gain =
+        vector_or(am, "attitude_gain", a.attitude_gain, Range::left_open(0.0, 1e4, "1/s"));
+    a.max_rate = vector_or(am, "max_rate", a.max_rate, Range::left_open(0.0, 1e3, "rad/s"));
+    a.rate_p = vector_or(am, "rate_p", a.rate_p, Range::left_open(0.0, 1e5, "1/s"));
+    a.rate_i = vector_or(am, "rate_i", a.rate_i, Range::closed(0.0, 1e6, "1/s^2"));
+    a.rate_d = vector_or(am, "rate_d", a.rate_d, Range::closed(0.0, 1e3, "-"));
+    a.integrator_limit =
+        vector_or(am, "integrator_limit", a.integrator_limit, Range::closed(0.0, 1e6, "rad/s^2"));
     am.number("derivative_cutoff", a.derivative_cutoff, Range::left_open(0.0, 1e6, "rad/s"));
-    a.nominal_inertia = read_positive_vector(am, "nominal_inertia", a.nominal_inertia,
-                                             Range::left_open(0.0, 1000.0, "kg m^2"));
-    a.max_torque =
-        read_positive_vector(am, "max_torque", a.max_torque, Range::left_open(0.0, 1e4, "N m"));
+    a.nominal_inertia = vector_or(am, "nominal_inertia", a.nominal_inertia,
+                                  Range::left_open(0.0, 1000.0, "kg m^2"));
+    a.max_torque = vector_or(am, "max_torque", a.max_torque, Range::left_open(0.0, 1e4, "N m"));
     am.number("max_dt", a.max_dt, Range::left_open(0.0, 10.0, "s"));
   }
   // The inner loop passes the position loop's thrust through: same limits.

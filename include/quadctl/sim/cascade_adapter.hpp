@@ -23,8 +23,9 @@ namespace quadctl::sim {
 /// extrapolated with its own feed-forward rate (first-order hold, Theta_d + Theta_dot_d (t - t_k)),
 /// so the angle and the rate the inner loop sees stay consistent; the thrust is held.
 ///
-/// Output: the inner loop's wrench (thrust clamped to the position loop's limits, torque to
-/// max_torque) for the allocator, and the commanded world acceleration F / mhat R(Theta) a3 - g a3
+/// Output: the inner loop's wrench (torque clamped to max_torque; the inner loop's thrust limits
+/// are replaced by the position loop's, so the position loop's clamp is the one that acts) for
+/// the allocator, and the commanded world acceleration F / mhat R(Theta) a3 - g a3
 /// at the measured attitude of the tick.
 ///
 /// Diagnostics: e1, e2 of the last position update; e3, e5, e7 = Theta - Theta_d (Euler angles
@@ -42,7 +43,7 @@ class ExperimentCascadeAdapter final : public Controller {
   ExperimentCascadeAdapter(const ExperimentCascadeConfig& config, double initial_mass)
       : config_(config),
         position_(config.position),
-        attitude_(config.attitude),
+        attitude_(inner_params(config.attitude, position_)),
         initial_mass_(initial_mass),
         true_mass_(config.position.nominal.mass) {}
   explicit ExperimentCascadeAdapter(const ExperimentCascadeConfig& config = {})
@@ -107,6 +108,13 @@ class ExperimentCascadeAdapter final : public Controller {
   }
 
  private:
+  static AttitudeControllerParamsd inner_params(AttitudeControllerParamsd params,
+                                                const AdaptivePositionControllerd& outer) {
+    params.min_thrust = outer.min_thrust();
+    params.max_thrust = outer.max_thrust();
+    return params;
+  }
+
   long divider_for(double dt) const noexcept {
     if (!(dt > 0.0) || !std::isfinite(dt)) return 1;
     const double k = std::round(1.0 / (config_.position_rate_hz * dt));

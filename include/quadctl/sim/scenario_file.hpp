@@ -67,7 +67,7 @@ struct Scenario {
   std::string description;  ///< free text
   std::string source;       ///< where it came from (file path or "<embedded ...>")
   /// Controller preset the file started from ("robust", "paper_simulation", "paper_experiment",
-  /// or "baseline").
+  /// or "baseline"; for `experiment_cascade` the position loop's, "robust" or "paper_experiment").
   std::string preset = "robust";
   /// Everything but the reference is here (controller gains, adaptation, bounds and initial
   /// estimates in `simulation.controller`).
