@@ -15,3 +15,12 @@ if(TARGET quadctl::sim)
       QUADCTL_REDUCED_CLOSED_LOOP=1)
   endif()
 endif()
+
+# The Section 5 experiments in the experiment configuration, through the real simulator and the
+# shipped scenario files (needs quadctl::sim).
+if(TARGET quadctl::sim)
+  quadctl_add_test(closed_loop_experiment_cascade_test SOURCES experiment_cascade_test.cpp
+    LIBS quadctl::sim LABELS closed_loop)
+  target_compile_definitions(closed_loop_experiment_cascade_test PRIVATE
+    QUADCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
