@@ -32,7 +32,7 @@ def read(path, every=5):
 
 def main(src, dst):
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    for name, label in (("paper", "paper_experiment (Section 5 gains)"), ("robust", "robust (default)")):
+    for name, label in (("paper", "Section 5 gains, mass rate 0.6"), ("robust", "robust (default)")):
         d = read(f"{src}/{name}/log.csv")
         err = [1e3 * math.sqrt(sum((d[a + "_ref"][i] - d[a][i]) ** 2 for a in "xyz"))
                for i in range(len(d["time"]))]

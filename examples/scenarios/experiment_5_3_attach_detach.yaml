@@ -39,6 +39,9 @@ controller:
     # projection bounds [2/3, 4/3] x 1.195 kg = [0.797, 1.593] kg (the printed [0.8, 1.1] kg
     # exclude the vehicle itself; docs/theory.md explains the choice).
     preset: paper_experiment
+    # The one change from the paper: mass adaptation rate 0.6 instead of 1.5. With the estimated
+    # velocity, 1.5 limit-cycles (5.4 cm, the estimate pinned at both bounds; docs/theory.md).
+    adaptation: {mass: {rate: 0.6}}
     rate: 100                      # Hz: positions reach the controller at 100 Hz
   # attitude: PX4-style defaults of AttitudeControllerParams (nominal inertia from `nominal`).
 
