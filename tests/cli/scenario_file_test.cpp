@@ -110,7 +110,8 @@ INSTANTIATE_TEST_SUITE_P(Examples, ExampleScenario, testing::ValuesIn(kCases),
                            return name;
                          });
 
-// The Section 5 scenarios load as the experiment configuration with the paper's gains and sensing.
+// The Section 5 scenarios load as the experiment configuration with the paper's position gains,
+// its sensing and the velocity from the estimator.
 TEST(ScenarioFile, ExperimentScenariosUseTheExperimentConfiguration) {
   for (const char* file : {"experiment_5_2_tracking.yaml", "experiment_5_3_attach_detach.yaml",
                            "experiment_circle_attach.yaml"}) {
@@ -121,7 +122,8 @@ TEST(ScenarioFile, ExperimentScenariosUseTheExperimentConfiguration) {
     EXPECT_EQ(s.preset, "paper_experiment");
     EXPECT_EQ(c.cascade.position.k1, Vector3d(0.9, 1.6, 2.0));
     EXPECT_EQ(c.cascade.position.k2, Vector3d(6.1, 5.4, 5.0));
-    EXPECT_DOUBLE_EQ(c.cascade.position.mass_adaptation.rate, 1.5);
+    // The paper prints 1.5; with the estimated velocity it limit-cycles (docs/theory.md).
+    EXPECT_DOUBLE_EQ(c.cascade.position.mass_adaptation.rate, 0.6);
     EXPECT_DOUBLE_EQ(c.cascade.position.nominal.mass, 1.195);
     EXPECT_DOUBLE_EQ(c.cascade.position_rate_hz, 100.0);
     EXPECT_EQ(c.cascade.attitude.nominal_inertia, Vector3d(3.2e-3, 3.2e-3, 5.0e-3));
@@ -133,6 +135,7 @@ TEST(ScenarioFile, ExperimentScenariosUseTheExperimentConfiguration) {
     EXPECT_DOUBLE_EQ(sensors.motion_capture.position_noise_m, 1e-3);
     EXPECT_TRUE(sensors.imu.enabled);
     EXPECT_DOUBLE_EQ(sensors.imu.rate_hz, 1000.0);
+    EXPECT_EQ(sensors.velocity, VelocitySource::kEstimator);
   }
 }
 
