@@ -31,11 +31,16 @@ std::vector<WaypointConstraint<double, 3>> random_waypoints(int segments, bool w
   return w;
 }
 
-void solve(benchmark::State& state, bool with_velocity) {
+// fresh_output: a new PiecewisePolynomial per solve (its storage is allocated, and on this
+// machine its pages faulted in, every time); otherwise the same object is re-solved, reusing its
+// storage (a replanning loop).
+void solve(benchmark::State& state, bool with_velocity, bool fresh_output = true) {
   const int segments = static_cast<int>(state.range(0));
   const auto waypoints = random_waypoints(segments, with_velocity);
+  PiecewisePolynomial<double, 3> reused;
   for (auto _ : state) {
-    PiecewisePolynomial<double, 3> result;
+    PiecewisePolynomial<double, 3> fresh;
+    PiecewisePolynomial<double, 3>& result = fresh_output ? fresh : reused;
     const auto error = quadctl::solve_minimum_derivative(waypoints, 4, result);
     if (error) state.SkipWithError(error.message().c_str());
     benchmark::DoNotOptimize(result);
@@ -62,6 +67,14 @@ BENCHMARK(BM_MinSnapSolvePositionVelocity)
     ->Unit(benchmark::kMicrosecond)
     ->Complexity(benchmark::oN);
 BENCHMARK(BM_MinSnapSolvePositionOnly)->Arg(1000)->Arg(100000)->Unit(benchmark::kMicrosecond);
+void BM_MinSnapResolvePositionVelocity(benchmark::State& state) {
+  solve(state, true, false);
+}
+BENCHMARK(BM_MinSnapResolvePositionVelocity)
+    ->Arg(10)
+    ->Arg(1000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMicrosecond);
 
 /// Sample times: random over the whole span (worst case for the search) or a 500 Hz sweep.
 std::vector<double> sample_times(double end, bool random) {

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -125,16 +126,53 @@ ValidationError check_waypoints(const std::vector<WaypointConstraint<Scalar, D>>
 
 namespace detail {
 
-/// x^(-n - 1/2) for x > 0, integer n >= 0, without std::pow.
-template <typename Scalar>
-Scalar inverse_half_power(Scalar x, int n) noexcept {
-  Scalar p = std::sqrt(x);
-  for (int i = 0; i < n; ++i)
-    p *= x;
-  return Scalar(1) / p;
-}
+/// In-place Cholesky factor (lower triangle) of a small SPD matrix; the inverse pivots are kept
+/// for the solves. Fails where a pivot is <= 0, as Eigen::LLT does (a NaN pivot passes and is
+/// caught by the finiteness check of the solution).
+template <typename Scalar, int K>
+struct SmallCholesky {
+  Eigen::Matrix<Scalar, K, K> l;
+  Scalar inverse_pivot[K];
 
-/// The solver for one order R (block size R - 1), see docs/trajectory.md "Reduced problem".
+  bool factor(const Eigen::Matrix<Scalar, K, K>& a) noexcept {
+    for (int j = 0; j < K; ++j) {
+      Scalar pivot = a(j, j);
+      for (int p = 0; p < j; ++p)
+        pivot -= l(j, p) * l(j, p);
+      if (pivot <= Scalar(0)) return false;
+      const Scalar root = std::sqrt(pivot);
+      l(j, j) = root;
+      inverse_pivot[j] = Scalar(1) / root;
+      for (int i = j + 1; i < K; ++i) {
+        Scalar v = a(i, j);
+        for (int p = 0; p < j; ++p)
+          v -= l(i, p) * l(j, p);
+        l(i, j) = v * inverse_pivot[j];
+      }
+    }
+    return true;
+  }
+  /// b := A^-1 b (forward then backward substitution, row by row).
+  template <int C>
+  void solve(Eigen::Matrix<Scalar, K, C>& b) const noexcept {
+    for (int i = 0; i < K; ++i) {
+      for (int p = 0; p < i; ++p)
+        b.row(i) -= l(i, p) * b.row(p);
+      b.row(i) *= inverse_pivot[i];
+    }
+    for (int i = K - 1; i >= 0; --i) {
+      for (int p = i + 1; p < K; ++p)
+        b.row(i) -= l(p, i) * b.row(p);
+      b.row(i) *= inverse_pivot[i];
+    }
+  }
+};
+
+/// The solver for one order R (block size R - 1), see docs/trajectory.md "Reduced problem" and
+/// "Implementation". One forward pass assembles segment k, completes the diagonal block of
+/// waypoint k and eliminates it (eqs (T5)-(T9)); only C'_k and y_k are stored per waypoint. The
+/// backward pass gives the solution; `out` is written (reusing its storage) only once every
+/// check has passed, so on error it is unchanged.
 template <typename Scalar, int D, int R>
 ValidationError solve_minimum_derivative(
     const std::vector<WaypointConstraint<Scalar, D>>& waypoints,
@@ -143,135 +181,185 @@ ValidationError solve_minimum_derivative(
   constexpr int kLocal = 2 * R;  // end data of one segment
   using Block = Eigen::Matrix<Scalar, kBlock, kBlock>;
   using Rhs = Eigen::Matrix<Scalar, kBlock, D>;
-  using Local = Eigen::Matrix<Scalar, kLocal, kLocal>;
-  using LocalVector = Eigen::Matrix<Scalar, kLocal, 1>;
   using LocalData = Eigen::Matrix<Scalar, kLocal, D>;
   using Vector = Eigen::Matrix<Scalar, D, 1>;
 
-  const auto& hessian = HermiteTables<Scalar, R>::get().cost;
+  const HermiteTables<Scalar, R>& tables = HermiteTables<Scalar, R>::get();
   const std::size_t waypoint_count = waypoints.size();
   const std::size_t last = waypoint_count - 1;
 
-  // Per-waypoint scale h_k = shortest adjacent duration (eq (T6)).
-  std::vector<Scalar> scale(waypoint_count);
-  for (std::size_t k = 0; k < waypoint_count; ++k) {
+  // What the passes need of one waypoint: which unknowns are free, their fixed values, and the
+  // scale factors of eq (T6) with h = the shorter adjacent duration: unknown u_j = p^(j) / w_j,
+  // w_j = h^(R - 1/2 - j).
+  struct WaypointData {
+    Scalar w[kBlock];
+    const Vector* value[kBlock];  // nullptr where free
+  };
+  const Vector zero = Vector::Zero();
+  auto waypoint_data = [&](std::size_t k) {
+    WaypointData data;
     const Scalar before = k > 0 ? waypoints[k].time - waypoints[k - 1].time : Scalar(0);
     const Scalar after = k < last ? waypoints[k + 1].time - waypoints[k].time : Scalar(0);
-    scale[k] = k == 0 ? after : k == last ? before : std::min(before, after);
-  }
-  // Fixed value of derivative j at waypoint k (given, or zero at the two ends); nullptr if free.
-  const Vector zero = Vector::Zero();
-  auto fixed_value = [&](std::size_t k, int j) -> const Vector* {
-    const Vector* given = waypoints[k].derivative(j);
-    if (given != nullptr) return given;
-    return (k == 0 || k == last) ? &zero : nullptr;
+    const Scalar h = k == 0 ? after : k == last ? before : std::min(before, after);
+    Scalar w = std::sqrt(h);  // h^(1/2), then h^(R-1/2-j) for j = R-1 down to 1
+    for (int j = kBlock; j >= 1; --j) {
+      data.w[j - 1] = w;
+      w *= h;
+    }
+    for (int j = 1; j < R; ++j) {
+      const Vector* given = waypoints[k].derivative(j);
+      data.value[j - 1] = given != nullptr ? given : (k == 0 || k == last) ? &zero : nullptr;
+    }
+    return data;
   };
 
-  std::vector<Block> diagonal(waypoint_count, Block::Zero());
-  std::vector<Block> upper(waypoint_count, Block::Zero());  // couples k with k + 1
-  std::vector<Rhs> rhs(waypoint_count, Rhs::Zero());
+  struct Node {
+    Block coupling;  // C'_k = D_k^-1 B_k (eq (T9))
+    Rhs rhs;         // y_k, after the backward pass the scaled solution u_k
+  };
+  std::vector<Node> nodes(waypoint_count);
 
-  // Assembly, one segment at a time (eqs (T5)-(T7)).
-  for (std::size_t i = 0; i < last; ++i) {
-    const Scalar duration = waypoints[i + 1].time - waypoints[i].time;
-    LocalVector factor;
-    factor[0] = factor[R] = inverse_half_power(duration, R - 1);  // T^(1/2-R) on positions
-    const Scalar ratio_a = duration / scale[i];                   // >= 1
-    const Scalar ratio_b = duration / scale[i + 1];               // >= 1
-    Scalar fa = inverse_half_power(ratio_a, R - 1);
-    Scalar fb = inverse_half_power(ratio_b, R - 1);
-    for (int j = 1; j < R; ++j) {  // rho^(j+1/2-R) on scaled derivatives
-      fa *= ratio_a;
-      fb *= ratio_b;
-      factor[j] = fa;
-      factor[R + j] = fb;
-    }
-    Local g = factor.asDiagonal() * hessian * factor.asDiagonal();
-
-    LocalData fixed = LocalData::Zero();
-    LocalVector free_mask = LocalVector::Zero();
-    fixed.row(0) = waypoints[i].position.transpose();
-    fixed.row(R) = waypoints[i + 1].position.transpose();
-    for (int j = 1; j < R; ++j) {
-      for (int side = 0; side < 2; ++side) {
-        const std::size_t k = i + static_cast<std::size_t>(side);
-        const Vector* value = fixed_value(k, j);
-        const int row = side * R + j;
-        if (value == nullptr) {
-          free_mask[row] = Scalar(1);
-        } else {  // scaled unknown u = p^(j) h^(j+1/2-R) (eq (T6))
-          Scalar s = inverse_half_power(scale[k], R - 1);
-          for (int p = 0; p < j; ++p)
-            s *= scale[k];
-          fixed.row(row) = s * value->transpose();
+  // Running diagonal block and right-hand side of the current waypoint (eq (T9)).
+  Block diagonal = Block::Zero();
+  Rhs rhs = Rhs::Zero();
+  WaypointData left = waypoint_data(0);
+  for (std::size_t k = 0; k < waypoint_count; ++k) {
+    Block next_diagonal = Block::Zero();
+    Rhs next_rhs = Rhs::Zero();
+    Block upper = Block::Zero();
+    WaypointData right;
+    if (k < last) {
+      // Segment k's scaled local Hessian F H F (eq (T7)): F = T^(1/2-R) on the positions and
+      // (T/h)^(j+1/2-R) = T^(j+1/2-R) w_j on derivative j; rows and columns of fixed entries are
+      // dropped (masked F). Fixed entries move to the right-hand side as F H F d_fixed, where
+      // F d_fixed = T^(j+1/2-R) p^(j) needs no scale at all.
+      right = waypoint_data(k + 1);
+      const Scalar duration = waypoints[k + 1].time - waypoints[k].time;
+      const Scalar inverse_duration = Scalar(1) / duration;
+      Scalar t_power[R];  // T^(j+1/2-R), j = 0..R-1
+      t_power[R - 1] = std::sqrt(inverse_duration);
+      for (int j = R - 1; j > 0; --j)
+        t_power[j - 1] = t_power[j] * inverse_duration;
+      Scalar free_factor[kLocal];  // masked F: zero on fixed entries
+      LocalData fixed;             // F d on fixed entries, zero on free ones
+      free_factor[0] = free_factor[R] = Scalar(0);
+      fixed.row(0) = t_power[0] * waypoints[k].position.transpose();
+      fixed.row(R) = t_power[0] * waypoints[k + 1].position.transpose();
+      for (int j = 1; j < R; ++j) {
+        const WaypointData* side[2] = {&left, &right};
+        for (int s = 0; s < 2; ++s) {
+          const int row = s * R + j;
+          const Vector* value = side[s]->value[j - 1];
+          if (value == nullptr) {
+            free_factor[row] = t_power[j] * side[s]->w[j - 1];
+            fixed.row(row).setZero();
+          } else {
+            free_factor[row] = Scalar(0);
+            fixed.row(row) = t_power[j] * value->transpose();
+          }
         }
       }
+      const auto& h = tables.cost;
+      for (int a = 0; a < kBlock; ++a) {
+        const Scalar fa = free_factor[1 + a], fb = free_factor[R + 1 + a];
+        for (int b = 0; b < kBlock; ++b) {
+          diagonal(a, b) += fa * h(1 + a, 1 + b) * free_factor[1 + b];
+          next_diagonal(a, b) = fb * h(R + 1 + a, R + 1 + b) * free_factor[R + 1 + b];
+          upper(a, b) = fa * h(1 + a, R + 1 + b) * free_factor[R + 1 + b];
+        }
+        rhs.row(a) -= fa * (h.row(1 + a) * fixed);
+        next_rhs.row(a) = -fb * (h.row(R + 1 + a) * fixed);
+      }
     }
-    const LocalData moved = g * fixed;  // fixed entries move to the right-hand side
-    g = free_mask.asDiagonal() * g * free_mask.asDiagonal();
+    // Fixed unknowns of waypoint k: identity rows with the scaled value on the right (eq (T8)).
     for (int j = 1; j < R; ++j) {
-      rhs[i].row(j - 1) -= free_mask[j] * moved.row(j);
-      rhs[i + 1].row(j - 1) -= free_mask[R + j] * moved.row(R + j);
-    }
-    diagonal[i] += g.template block<kBlock, kBlock>(1, 1);
-    diagonal[i + 1] += g.template block<kBlock, kBlock>(R + 1, R + 1);
-    upper[i] = g.template block<kBlock, kBlock>(1, R + 1);
-  }
-  // Fixed unknowns: identity rows with their (scaled) value on the right (eq (T8)).
-  for (std::size_t k = 0; k < waypoint_count; ++k) {
-    for (int j = 1; j < R; ++j) {
-      const Vector* value = fixed_value(k, j);
+      const Vector* value = left.value[j - 1];
       if (value == nullptr) continue;
-      Scalar s = inverse_half_power(scale[k], R - 1);
-      for (int p = 0; p < j; ++p)
-        s *= scale[k];
-      diagonal[k](j - 1, j - 1) = Scalar(1);
-      rhs[k].row(j - 1) = s * value->transpose();
+      diagonal(j - 1, j - 1) = Scalar(1);
+      rhs.row(j - 1) = value->transpose() / left.w[j - 1];
     }
-  }
-
-  // Block Thomas = block Cholesky of the SPD block-tridiagonal system (eq (T9)).
-  for (std::size_t k = 0; k < waypoint_count; ++k) {
-    const Eigen::LLT<Block> llt(diagonal[k]);
-    if (llt.info() != Eigen::Success) {
+    // Block Thomas = block Cholesky of the SPD block-tridiagonal system (eq (T9)).
+    SmallCholesky<Scalar, kBlock> llt;
+    if (!llt.factor(diagonal)) {
       return ValidationError::make("time", double(waypoints[k].time),
                                    "segment durations for which the reduced Hessian stays "
                                    "numerically positive definite")
           .within("waypoints", static_cast<int>(k));
     }
-    rhs[k] = llt.solve(rhs[k]);
+    llt.solve(rhs);
+    Node& node = nodes[k];
+    node.rhs = rhs;
     if (k < last) {
-      const Block coupling = upper[k];
-      upper[k] = llt.solve(coupling);  // C'_k = D_k^-1 B_k
-      diagonal[k + 1].noalias() -= coupling.transpose() * upper[k];
-      rhs[k + 1].noalias() -= coupling.transpose() * rhs[k];
+      const Block coupling = upper;  // B_k
+      llt.solve(upper);              // C'_k = D_k^-1 B_k
+      node.coupling = upper;
+      next_diagonal.noalias() -= coupling.transpose() * upper;
+      next_rhs.noalias() -= coupling.transpose() * rhs;
+      left = right;
     }
+    diagonal = next_diagonal;
+    rhs = next_rhs;
   }
   for (std::size_t k = last; k-- > 0;)
-    rhs[k].noalias() -= upper[k] * rhs[k + 1];
+    nodes[k].rhs.noalias() -= nodes[k].coupling * nodes[k + 1].rhs;
 
-  // Unscale and build the Hermite segments (eq (T4)).
-  std::vector<Scalar> times(waypoint_count);
-  std::vector<Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>> derivatives(waypoint_count);
+  // Unscale (eq (T6)) into the end derivatives, overwriting C'_k (no longer needed): column j of
+  // `derivative` is p^(j)(t_k). Each segment's normalised end data T^j p^(j) must stay below
+  // kMaxEndData so that the Hermite blocks (row sums of the tables <= tables.max_row_sum) are
+  // finite: then nothing after this loop can fail and `out` may be written in place.
+  const Scalar max_end_data = std::numeric_limits<Scalar>::max() / (Scalar(4) * tables.max_row_sum);
   for (std::size_t k = 0; k < waypoint_count; ++k) {
-    times[k] = waypoints[k].time;
-    auto& d = derivatives[k];
-    d.setZero();
-    d.col(0) = waypoints[k].position;
-    Scalar s = inverse_half_power(scale[k], R - 1);
+    const WaypointData data = waypoint_data(k);
+    Rhs& d = nodes[k].rhs;  // row j - 1 := p^(j)(t_k)'
     for (int j = 1; j < R; ++j) {
-      s *= scale[k];
-      const Vector* value = fixed_value(k, j);
-      d.col(j) = value != nullptr ? *value : Vector(rhs[k].row(j - 1).transpose() / s);
+      const Vector* value = data.value[j - 1];
+      if (value != nullptr) {
+        d.row(j - 1) = value->transpose();
+      } else {
+        d.row(j - 1) *= data.w[j - 1];
+      }
     }
-    if (!d.allFinite()) {
+    const Scalar before = k > 0 ? waypoints[k].time - waypoints[k - 1].time : Scalar(0);
+    const Scalar after = k < last ? waypoints[k + 1].time - waypoints[k].time : Scalar(0);
+    const Scalar longest = std::max(before, after);
+    Scalar power = longest;
+    bool bounded = waypoints[k].position.cwiseAbs().maxCoeff() <= max_end_data;
+    for (int j = 1; j < R; ++j) {
+      bounded = bounded && d.row(j - 1).cwiseAbs().maxCoeff() * power <= max_end_data;
+      power *= longest;
+    }
+    if (!bounded) {  // also NaN
       return ValidationError::make("time", double(waypoints[k].time),
                                    "a problem whose solution is finite (check the scale of the "
                                    "durations and positions)")
           .within("waypoints", static_cast<int>(k));
     }
   }
-  return piecewise_hermite<Scalar, D>(times, derivatives, R, out);
+
+  // Output (eq (T4)), in place: nothing can fail from here on.
+  using Storage = PolynomialStorage<Scalar, D>;
+  Storage::resize(out, last);
+  std::vector<Scalar>& times = Storage::times(out);
+  std::vector<Scalar>& inverse_durations = Storage::inverse_durations(out);
+  auto& start_blocks = Storage::start(out);
+  auto& end_blocks = Storage::end(out);
+  for (std::size_t k = 0; k < waypoint_count; ++k)
+    times[k] = waypoints[k].time;
+  Eigen::Matrix<Scalar, kLocal, D> end_data;
+  for (std::size_t i = 0; i < last; ++i) {
+    const Scalar duration = times[i + 1] - times[i];
+    inverse_durations[i] = Scalar(1) / duration;
+    end_data.row(0) = waypoints[i].position.transpose();
+    end_data.row(R) = waypoints[i + 1].position.transpose();
+    Scalar power = duration;
+    for (int j = 1; j < R; ++j) {  // normalised end data T^j p^(j)
+      end_data.row(j) = power * nodes[i].rhs.row(j - 1);
+      end_data.row(R + j) = power * nodes[i + 1].rhs.row(j - 1);
+      power *= duration;
+    }
+    hermite_blocks<Scalar, D, R>(tables, end_data, start_blocks[i], end_blocks[i]);
+  }
+  return {};
 }
 
 }  // namespace detail

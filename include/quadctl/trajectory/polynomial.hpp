@@ -52,6 +52,9 @@ struct HermiteTables {
   Matrix coefficients;
   Matrix right;
   Matrix cost;
+  /// Largest row sum of |coefficients| and |right|: a bound on how much the expansions can
+  /// exceed their end data (the solver's overflow check).
+  Scalar max_row_sum = Scalar(0);
 
   static const HermiteTables& get() {
     static const HermiteTables tables = build();  // thread-safe initialisation (C++11 statics)
@@ -121,6 +124,8 @@ struct HermiteTables {
     tables.coefficients = inverse.template cast<Scalar>();
     tables.right = right.template cast<Scalar>();
     tables.cost = (0.5L * (cost + cost.transpose())).template cast<Scalar>();
+    tables.max_row_sum = std::max(tables.coefficients.cwiseAbs().rowwise().sum().maxCoeff(),
+                                  tables.right.cwiseAbs().rowwise().sum().maxCoeff());
     return tables;
   }
 };
@@ -164,6 +169,9 @@ struct MonomialGram {
     return table;
   }
 };
+
+template <typename Scalar, int D>
+struct PolynomialStorage;
 
 }  // namespace detail
 
@@ -407,6 +415,8 @@ class PiecewisePolynomial {
     return (first_half ? coefficients_[i] : end_coefficients_[i]) * weights;
   }
 
+  friend struct detail::PolynomialStorage<Scalar, D>;
+
   std::vector<Scalar> times_;
   std::vector<Scalar> inverse_durations_;
   std::vector<Coefficients> coefficients_;      // about each segment's start, in tau
@@ -426,12 +436,48 @@ ValidationError piecewise_hermite(
 
 namespace detail {
 
+/// Direct access to a polynomial's storage for builders that have already validated everything
+/// (the minimum-derivative solver): resize() keeps the allocated capacity, so re-solving into
+/// the same object does not allocate the output again.
+template <typename Scalar, int D>
+struct PolynomialStorage {
+  using Polynomial = PiecewisePolynomial<Scalar, D>;
+  using Blocks = std::vector<typename Polynomial::Coefficients>;
+  static void resize(Polynomial& p, std::size_t segments) {
+    p.times_.resize(segments + 1);
+    p.inverse_durations_.resize(segments);
+    p.coefficients_.resize(segments);
+    p.end_coefficients_.resize(segments);
+  }
+  static std::vector<Scalar>& times(Polynomial& p) noexcept { return p.times_; }
+  static std::vector<Scalar>& inverse_durations(Polynomial& p) noexcept {
+    return p.inverse_durations_;
+  }
+  static Blocks& start(Polynomial& p) noexcept { return p.coefficients_; }
+  static Blocks& end(Polynomial& p) noexcept { return p.end_coefficients_; }
+};
+
+/// Both expansions of one Hermite segment from its normalised end data
+/// [T^j p^(j)(t_i); T^j p^(j)(t_{i+1})], j = 0..R-1 (eq (T4)).
+template <typename Scalar, int D, int R>
+void hermite_blocks(const HermiteTables<Scalar, R>& tables,
+                    const Eigen::Matrix<Scalar, 2 * R, D>& end_data,
+                    typename PiecewisePolynomial<Scalar, D>::Coefficients& block,
+                    typename PiecewisePolynomial<Scalar, D>::Coefficients& end_block) noexcept {
+  if constexpr (2 * R < kPolynomialCoefficients) {
+    block.template rightCols<kPolynomialCoefficients - 2 * R>().setZero();
+    end_block.template rightCols<kPolynomialCoefficients - 2 * R>().setZero();
+  }
+  block.template leftCols<2 * R>().noalias() =
+      end_data.transpose() * tables.coefficients.transpose();
+  end_block.template leftCols<2 * R>().noalias() = end_data.transpose() * tables.right.transpose();
+}
+
 template <typename Scalar, int D, int R>
 void hermite_segment(Scalar duration, const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& left,
                      const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& right,
                      typename PiecewisePolynomial<Scalar, D>::Coefficients& block,
                      typename PiecewisePolynomial<Scalar, D>::Coefficients& end_block) {
-  const auto& tables = HermiteTables<Scalar, R>::get();
   Eigen::Matrix<Scalar, 2 * R, D> end_data;
   Scalar power = Scalar(1);
   for (int j = 0; j < R; ++j) {  // normalised end data T^j p^(j)
@@ -439,10 +485,7 @@ void hermite_segment(Scalar duration, const Eigen::Matrix<Scalar, D, kMaxDerivat
     end_data.row(R + j) = power * right.col(j).transpose();
     power *= duration;
   }
-  block.setZero();
-  block.template leftCols<2 * R>() = (tables.coefficients * end_data).transpose();
-  end_block.setZero();
-  end_block.template leftCols<2 * R>() = (tables.right * end_data).transpose();
+  hermite_blocks<Scalar, D, R>(HermiteTables<Scalar, R>::get(), end_data, block, end_block);
 }
 
 }  // namespace detail
