@@ -3,31 +3,11 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
 #include <limits>
-#include <new>
 #include <string>
 
+#include "trajectory/allocation_counter.hpp"
 #include "trajectory/test_support.hpp"
-
-// GCC cannot see that the replaced operator new below is malloc-based.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace quadctl {
 namespace {
@@ -157,14 +137,13 @@ TEST(FlatTrajectory, SampleDoesNotAllocate) {
   const auto trajectory =
       FlatTrajectory<double>::from_waypoints(paper_waypoints(), paper_yaw(), paper_options());
   double sum = 0.0;
-  const long before = g_allocations.load();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int i = -10; i < 400; ++i) {
-    const auto out = trajectory.sample(0.1 * i);
-    sum += out.position.sum() + out.snap.sum() + out.yaw_acceleration;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(test::allocations_during([&] {
+              for (int i = -10; i < 400; ++i) {
+                const auto out = trajectory.sample(0.1 * i);
+                sum += out.position.sum() + out.snap.sum() + out.yaw_acceleration;
+              }
+            }),
+            0);
   EXPECT_TRUE(std::isfinite(sum));
 }
 

@@ -584,6 +584,44 @@ TEST(MinimumDerivativeInput, MessageIsReadable) {
             "increasing), got 0.5");
 }
 
+// Re-solving into an object that already holds a (larger, then smaller) solution reuses its
+// storage and must give exactly what a fresh object gets.
+TEST(MinimumDerivative, ResolvingIntoAnExistingPolynomialEqualsAFreshSolve) {
+  std::mt19937 rng(5);
+  PiecewisePolynomial<double, 3> reused;
+  for (const int segments : {40, 7, 40, 1}) {
+    const auto w = random_problem<3>(rng, segments, 4, 0.2, 4.0, 0.3);
+    PiecewisePolynomial<double, 3> fresh;
+    ASSERT_FALSE(solve_minimum_derivative(w, 4, fresh));
+    ASSERT_FALSE(solve_minimum_derivative(w, 4, reused));
+    ASSERT_EQ(reused.segment_count(), fresh.segment_count());
+    EXPECT_EQ(reused.times(), fresh.times());
+    for (std::size_t i = 0; i < fresh.segment_count(); ++i) {
+      EXPECT_EQ(reused.coefficients(i), fresh.coefficients(i));
+      EXPECT_EQ(reused.end_coefficients(i), fresh.end_coefficients(i));
+    }
+    for (int q = 0; q <= 100; ++q) {
+      const double t = fresh.start_time() + (fresh.end_time() - fresh.start_time()) * q / 100.0;
+      EXPECT_EQ(reused.sample(t), fresh.sample(t)) << t;
+    }
+  }
+}
+
+// A solution too large to write as finite coefficients is rejected before `out` is touched.
+TEST(MinimumDerivative, OverflowingSolutionIsRejectedAndLeavesTheOutputUnchanged) {
+  auto w = three_waypoints();
+  PiecewisePolynomial<double, 3> out;
+  ASSERT_FALSE(solve_minimum_derivative(w, 4, out));
+  const auto before = out.sample(0.5 * (out.start_time() + out.end_time()));
+  auto huge = w;
+  huge[1].position = Eigen::Vector3d(0.0, std::numeric_limits<double>::max() / 2, 0.0);
+  const auto error = solve_minimum_derivative(huge, 4, out);
+  ASSERT_TRUE(error);
+  EXPECT_NE(std::string(error.expected).find("finite"), std::string::npos) << error.message();
+  EXPECT_EQ(out.sample(0.5 * (out.start_time() + out.end_time())), before);
+  EXPECT_EQ(out.segment_count(), w.size() - 1);
+}
+
 TEST(TimeAllocation, TrapezoidalAndTriangularProfiles) {
   TimeAllocation<double> options;
   options.speed = 2.0;

@@ -3,32 +3,12 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
+#include <algorithm>
 #include <limits>
-#include <new>
 #include <random>
 
+#include "trajectory/allocation_counter.hpp"
 #include "trajectory/test_support.hpp"
-
-// GCC cannot see that the replaced operator new below is malloc-based.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-// Counting global operator new: sample() must not allocate through any path, Eigen or not.
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace quadctl {
 namespace {
@@ -199,18 +179,51 @@ TEST(PiecewisePolynomial, SegmentSearchAndHintAgreeWithDirectSampling) {
   }
 }
 
+// The bucket search must agree with std::upper_bound also where one bucket holds many
+// breakpoints (a 1000 s segment beside 0.01 s ones sends the search to its binary-search branch)
+// and at every breakpoint and its neighbouring floating-point values.
+TEST(PiecewisePolynomial, SegmentIndexMatchesUpperBoundForVeryUnevenBreakpoints) {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> times{-3.0};
+  for (int i = 0; i < 400; ++i) {
+    const double u = unit(rng);
+    times.push_back(times.back() + (i == 150 ? 1000.0 : u < 0.8 ? 0.01 + 0.02 * u : 5.0 * u));
+  }
+  const std::vector<PiecewisePolynomial<double, 1>::Coefficients> blocks(
+      times.size() - 1, PiecewisePolynomial<double, 1>::Coefficients::Zero());
+  const PiecewisePolynomial<double, 1> p(times, blocks);
+  const auto reference = [&](double t) -> std::size_t {
+    if (!(t >= times[1])) return 0;
+    const auto it = std::upper_bound(times.begin() + 1, times.end() - 1, t);
+    return static_cast<std::size_t>(it - (times.begin() + 1));
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const double t : times) {
+    for (const double q : {std::nextafter(t, -inf), t, std::nextafter(t, inf)}) {
+      ASSERT_EQ(p.segment_index(q), reference(q)) << q;
+    }
+  }
+  std::uniform_real_distribution<double> when(times.front() - 1.0, times.back() + 1.0);
+  for (int trial = 0; trial < 20000; ++trial) {
+    const double t = when(rng);
+    ASSERT_EQ(p.segment_index(t), reference(t)) << t;
+  }
+  EXPECT_EQ(p.segment_index(std::numeric_limits<double>::quiet_NaN()), 0U);
+  EXPECT_EQ(p.segment_index(inf), times.size() - 2);
+}
+
 TEST(PiecewisePolynomial, SampleDoesNotAllocate) {
   const auto p = known_polynomial();
   std::size_t hint = 0;
   double sum = 0.0;
-  const long before = g_allocations.load();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int i = 0; i < 100; ++i) {
-    const double t = 0.5 + 0.035 * i;
-    sum += p.sample(t).sum() + p.sample(t, hint).sum() + p.evaluate(t, 3).sum();
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(test::allocations_during([&] {
+              for (int i = 0; i < 100; ++i) {
+                const double t = 0.5 + 0.035 * i;
+                sum += p.sample(t).sum() + p.sample(t, hint).sum() + p.evaluate(t, 3).sum();
+              }
+            }),
+            0);
   EXPECT_TRUE(std::isfinite(sum));
 }
 

@@ -359,6 +359,7 @@ ValidationError solve_minimum_derivative(
     }
     hermite_blocks<Scalar, D, R>(tables, end_data, start_blocks[i], end_blocks[i]);
   }
+  Storage::finish(out);
   return {};
 }
 

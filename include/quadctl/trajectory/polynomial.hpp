@@ -36,6 +36,23 @@ constexpr long long falling_factorial(int m, int k) noexcept {
   return result;
 }
 
+/// falling_factorial(m, k) for k < kSampledDerivatives, m <= kMaxPolynomialDegree.
+constexpr long long kFalling[kSampledDerivatives][kPolynomialCoefficients] = {
+    {1, 1, 1, 1, 1, 1, 1, 1},
+    {0, 1, 2, 3, 4, 5, 6, 7},
+    {0, 0, 2, 6, 12, 20, 30, 42},
+    {0, 0, 0, 6, 24, 60, 120, 210},
+    {0, 0, 0, 0, 24, 120, 360, 840}};
+constexpr bool falling_table_is_exact() noexcept {
+  for (int k = 0; k < kSampledDerivatives; ++k) {
+    for (int m = 0; m < kPolynomialCoefficients; ++m) {
+      if (kFalling[k][m] != falling_factorial(m, k)) return false;
+    }
+  }
+  return true;
+}
+static_assert(falling_table_is_exact(), "kFalling must equal falling_factorial(m, k)");
+
 /// Matrices of the normalised Hermite basis of order R (degree 2R-1 on tau in [0, 1]), built once
 /// per (Scalar, R) in long double from exact integer entries, then rounded to Scalar:
 ///  - `coefficients`: c = coefficients * [a_0..a_{R-1}, b_0..b_{R-1}] maps the end derivatives
@@ -268,6 +285,7 @@ class PiecewisePolynomial {
     for (std::size_t i = 0; i < coefficients_.size(); ++i) {
       inverse_durations_[i] = Scalar(1) / (times_[i + 1] - times_[i]);
     }
+    build_index();
     return {};
   }
 
@@ -300,11 +318,20 @@ class PiecewisePolynomial {
   /// Index of the segment containing t (t clamped to [t_0, t_N]); the last segment owns t_N.
   std::size_t segment_index(Scalar t) const noexcept {
     if (coefficients_.size() <= 1 || !(t >= times_[1])) return 0;  // also NaN
-    // First breakpoint strictly greater than t among t_1..t_{N-1}; the segment starts before it.
-    const auto first = times_.begin() + 1;
-    const auto last = times_.end() - 1;
-    const auto it = std::upper_bound(first, last, t);
-    return static_cast<std::size_t>(it - first);
+    // Bucket table (build_index()): segment i's start lies in bucket(t_i), non-decreasing in i,
+    // so the segment holding t is in [first_[b], first_[b + 1]] for b = bucket(t): usually 0-2
+    // steps of a forward scan, a binary search if the bucket holds many breakpoints.
+    const std::size_t b = bucket(t);
+    std::size_t i = first_[b];
+    const std::size_t end = first_[b + 1];
+    if (end - i <= 4) {
+      while (i < end && times_[i + 1] <= t)
+        ++i;
+      return i;
+    }
+    const auto it = std::upper_bound(times_.begin() + std::ptrdiff_t(i) + 1,
+                                     times_.begin() + std::ptrdiff_t(end) + 1, t);
+    return static_cast<std::size_t>(it - times_.begin()) - 1;
   }
 
   /// Value and derivatives 0..4 at t (column k = k-th derivative). Strictly outside [t_0, t_N]:
@@ -392,27 +419,54 @@ class PiecewisePolynomial {
     return out;
   }
 
+  // Column k = T^-k sum_{m >= k} m!/(m-k)! c_m x^(m-k) (chain rule d/dt = (1/T) d/dtau), with
+  // x = tau on the first half (eq (T1)) and sigma = tau - 1 on the second (eq (T1')): one short
+  // Horner chain per (axis, derivative), 15 independent chains, and a select instead of a branch
+  // on the half.
   Derivatives sample_segment(std::size_t i, Scalar t) const noexcept {
     const Scalar inverse_duration = inverse_durations_[i];
     const Scalar tau = (t - times_[i]) * inverse_duration;
     const bool first_half = tau <= Scalar(0.5);
-    const Scalar x = first_half ? tau : tau - Scalar(1);  // tau or sigma (eqs (T1), (T1'))
-    // weights(m, k) = falling(m, k) x^(m-k) / T^k, so that column k of c * weights is the k-th
-    // time derivative (chain rule d/dt = (1/T) d/dtau).
-    Scalar power[kPolynomialCoefficients];
-    power[0] = Scalar(1);
-    for (int m = 1; m < kPolynomialCoefficients; ++m)
-      power[m] = power[m - 1] * x;
-    Eigen::Matrix<Scalar, kPolynomialCoefficients, kSampledDerivatives> weights;
+    const Scalar x = first_half ? tau : tau - Scalar(1);
+    const Scalar* c = (first_half ? coefficients_[i] : end_coefficients_[i]).data();  // c(a, m)
+    Derivatives out;
     Scalar scale = Scalar(1);
     for (int k = 0; k < kSampledDerivatives; ++k) {
-      for (int m = 0; m < kPolynomialCoefficients; ++m) {
-        weights(m, k) =
-            m < k ? Scalar(0) : Scalar(detail::falling_factorial(m, k)) * power[m - k] * scale;
+      Scalar sum[D];  // axes innermost: contiguous in c, so the compiler can pack them
+      for (int a = 0; a < D; ++a)
+        sum[a] =
+            Scalar(detail::kFalling[k][kMaxPolynomialDegree]) * c[kMaxPolynomialDegree * D + a];
+      for (int m = kMaxPolynomialDegree - 1; m >= k; --m) {
+        const Scalar f = Scalar(detail::kFalling[k][m]);
+        for (int a = 0; a < D; ++a)
+          sum[a] = sum[a] * x + f * c[m * D + a];
       }
+      for (int a = 0; a < D; ++a)
+        out(a, k) = sum[a] * scale;
       scale *= inverse_duration;
     }
-    return (first_half ? coefficients_[i] : end_coefficients_[i]) * weights;
+    return out;
+  }
+
+  /// Bucket of t for the segment search: floor((t - t_0) N / (t_N - t_0)) clamped to [0, N - 1];
+  /// monotonic in t (IEEE subtraction and multiplication are), which is all the search needs.
+  std::size_t bucket(Scalar t) const noexcept {
+    const Scalar x = (t - times_.front()) * bucket_scale_;
+    const std::size_t last = coefficients_.size() - 1;
+    return x >= Scalar(0) ? (x < Scalar(last) ? static_cast<std::size_t>(x) : last) : 0;
+  }
+
+  /// first_[b] = the last segment whose start lies in a bucket before b (0 for b = 0); one pass.
+  void build_index() {
+    const std::size_t n = coefficients_.size();
+    bucket_scale_ = Scalar(n) / (times_.back() - times_.front());
+    first_.assign(n + 1, 0);
+    std::size_t i = 0;
+    for (std::size_t b = 1; b <= n; ++b) {
+      while (i + 1 < n && bucket(times_[i + 1]) < b)
+        ++i;
+      first_[b] = i;
+    }
   }
 
   friend struct detail::PolynomialStorage<Scalar, D>;
@@ -421,6 +475,8 @@ class PiecewisePolynomial {
   std::vector<Scalar> inverse_durations_;
   std::vector<Coefficients> coefficients_;      // about each segment's start, in tau
   std::vector<Coefficients> end_coefficients_;  // about each segment's end, in sigma = tau - 1
+  std::vector<std::size_t> first_;              // segment search buckets (build_index())
+  Scalar bucket_scale_ = Scalar(0);
 };
 
 /// Builds the piecewise polynomial of degree 2*order-1 that takes the given derivatives
@@ -455,6 +511,8 @@ struct PolynomialStorage {
   }
   static Blocks& start(Polynomial& p) noexcept { return p.coefficients_; }
   static Blocks& end(Polynomial& p) noexcept { return p.end_coefficients_; }
+  /// After writing times and blocks: rebuild the segment search index.
+  static void finish(Polynomial& p) { p.build_index(); }
 };
 
 /// Both expansions of one Hermite segment from its normalised end data
