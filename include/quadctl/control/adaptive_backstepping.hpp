@@ -256,9 +256,20 @@ class AdaptiveBacksteppingController {
       r.report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
       return r;
     }
-    const LawEvaluation<Scalar> eval = laws_.evaluate(measured, reference, state_);
-    Result r = map(eval, state_);
-    state_ = laws_.advance(eval, state_, dt);
+    // In place: the diagnostics are evaluated straight into the result (no LawEvaluation copy),
+    // the state is advanced where it lives. state_ is always inside the bounds (reset(),
+    // set_state() and the projected step clamp it), so its estimates need no clamping here.
+    Result r;
+    Vector3<Scalar> thrust_axis, regressor;
+    if (!laws_.evaluate_into(measured, reference, state_, r.diagnostics, thrust_axis, regressor,
+                             r.report)) {
+      const StepReport report = r.report;
+      r = hover(state_);
+      r.report.merge(report);
+      return r;
+    }
+    apply(state_.estimates, r);
+    laws_.advance_in_place(r.diagnostics, regressor, state_, dt);
     return r;
   }
 
@@ -290,21 +301,27 @@ class AdaptiveBacksteppingController {
     Result r;
     r.report = eval.report;
     r.diagnostics = eval.diagnostics;
-    const CoefficientEstimates<Scalar> est = laws_.clamped(internal.estimates);
-    const Scalar thrust = est.thrust * eval.diagnostics.nominal.thrust;
+    apply(laws_.clamped(internal.estimates), r);
+    return r;
+  }
+
+  // Eq (16) on a result whose diagnostics and report are filled, for estimates inside the bounds.
+  void apply(const CoefficientEstimates<Scalar>& est, Result& r) const noexcept {
+    const Scalar thrust = est.thrust * r.diagnostics.nominal.thrust;
     r.command.thrust = clamp_finite(thrust, config_.min_thrust, config_.max_thrust);
     if (r.command.thrust != thrust) r.report.raise(StatusFlag::kThrustClamped);
-    r.command.torque = est.torque.cwiseProduct(eval.diagnostics.nominal.torque);
+    const Vector3<Scalar>& taubar = r.diagnostics.nominal.torque;
+    r.command.torque = Vector3<Scalar>(est.torque[0] * taubar[0], est.torque[1] * taubar[1],
+                                       est.torque[2] * taubar[2]);
     const auto& ch = config_.adaptation.channel;
-    const Vector7<Scalar> v = est.to_vector();
     const auto& proj = laws_.projection();
     for (int i = 0; i < kCoefficientCount; ++i) {
-      if (ch[std::size_t(i)].rate > Scalar(0) && (v[i] <= proj.lower[i] || v[i] >= proj.upper[i])) {
+      if (ch[std::size_t(i)].rate > Scalar(0) &&
+          (est[i] <= proj.lower[i] || est[i] >= proj.upper[i])) {
         r.report.raise(StatusFlag::kEstimateAtBound);
         break;
       }
     }
-    return r;
   }
 
   Config config_;

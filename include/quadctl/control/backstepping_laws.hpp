@@ -82,7 +82,10 @@ template <typename Derived>
 inline bool sane(const Eigen::MatrixBase<Derived>& v) noexcept {
   using Scalar = typename Derived::Scalar;
   // NaN fails every comparison, Inf and huge values fail the bound.
-  return (v.array().abs() <= InputGuard<Scalar>::kMaxMagnitude).all();
+  bool ok = true;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    ok &= std::abs(v[i]) <= InputGuard<Scalar>::kMaxMagnitude;
+  return ok;
 }
 template <typename Scalar>
 inline bool sane_scalar(Scalar v) noexcept {
@@ -119,6 +122,9 @@ class BacksteppingLaws {
     projection_.layer_fraction =
         settings.projection == ProjectionKind::kSmooth ? settings.boundary_layer : Scalar(0);
     cos_max_tilt_ = std::cos(settings.max_tilt);
+    gravity_ = Vector3<Scalar>(Scalar(0), Scalar(0), settings.gravity);
+    for (int i = 0; i < kCoefficientCount; ++i)  // as BoxProjection::rate computes it
+      layer_[i] = projection_.layer_fraction * (projection_.upper[i] - projection_.lower[i]);
   }
 
   const BacksteppingLawSettings<Scalar>& settings() const noexcept { return settings_; }
@@ -129,14 +135,17 @@ class BacksteppingLaws {
   /// True when every input is finite and not absurdly large.
   static bool inputs_valid(const quadctl::State<Scalar>& measured,
                            const FlatOutput<Scalar>& reference, const State& internal) noexcept {
-    return detail::sane(measured.position) && detail::sane(measured.velocity) &&
-           detail::sane(measured.euler) && detail::sane(measured.euler_rate) &&
-           detail::sane(reference.position) && detail::sane(reference.velocity) &&
-           detail::sane(reference.acceleration) && detail::sane(reference.jerk) &&
-           detail::sane(reference.snap) && detail::sane_scalar(reference.yaw) &&
-           detail::sane_scalar(reference.yaw_rate) &&
-           detail::sane_scalar(reference.yaw_acceleration) &&
-           detail::sane(internal.estimates.to_vector()) && detail::sane(internal.filter);
+    // Bitwise & on purpose: every check runs, branch-free, instead of 15 short-circuit branches.
+    return detail::sane(measured.position) & detail::sane(measured.velocity) &
+           detail::sane(measured.euler) & detail::sane(measured.euler_rate) &
+           detail::sane(reference.position) & detail::sane(reference.velocity) &
+           detail::sane(reference.acceleration) & detail::sane(reference.jerk) &
+           detail::sane(reference.snap) & detail::sane_scalar(reference.yaw) &
+           detail::sane_scalar(reference.yaw_rate) &
+           detail::sane_scalar(reference.yaw_acceleration) &
+           detail::sane_scalar(internal.estimates.thrust) &
+           detail::sane(internal.estimates.torque) & detail::sane(internal.estimates.coupling) &
+           detail::sane(internal.filter);
   }
 
   /// The laws at one instant.
@@ -144,95 +153,123 @@ class BacksteppingLaws {
                                  const FlatOutput<Scalar>& reference,
                                  const State& internal) const noexcept {
     LawEvaluation<Scalar> out;
+    out.valid = evaluate_into(measured, reference, internal, out.diagnostics, out.thrust_axis,
+                              out.coupling_regressor, out.report);
+    return out;
+  }
+
+  /// evaluate() writing straight into the caller's storage (a StepResult's diagnostics): what a
+  /// flight-loop step uses, so the ~300-byte diagnostics block is built once and never copied.
+  /// Returns LawEvaluation::valid; on false only `report` is written (flags raised).
+  /// Every quantity is computed in locals and each output field is stored once, at the end
+  /// (re-reading fields just written element-wise would stall on store forwarding).
+  bool evaluate_into(const quadctl::State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+                     const State& internal, BacksteppingDiagnostics<Scalar>& d,
+                     Vector3<Scalar>& thrust_axis, Vector3<Scalar>& coupling_regressor,
+                     StepReport& report) const noexcept {
     if (!inputs_valid(measured, reference, internal)) {
-      out.report.raise(StatusFlag::kNonFiniteInput, StepStatus::kInvalidInput);
-      out.report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
-      return out;
+      report.raise(StatusFlag::kNonFiniteInput, StepStatus::kInvalidInput);
+      report.raise(StatusFlag::kAdaptationFrozen, StepStatus::kInvalidInput);
+      return false;
     }
-    out.valid = true;
     const BacksteppingGains<Scalar>& k = settings_.gains;
-    BacksteppingDiagnostics<Scalar>& d = out.diagnostics;
-    TrackingErrors<Scalar>& err = d.errors;
-    const CoefficientEstimates<Scalar> est = clamped(internal.estimates);
 
     // Steps 1-2: e1 = eta - eta_d, e2 = e1dot + k1 e1 (Sec. 3.2).
-    err.e1 = measured.position - reference.position;
-    err.e1_dot = measured.velocity - reference.velocity;
-    err.e2 = err.e1_dot + k.k1.cwiseProduct(err.e1);
+    const Vector3<Scalar> e1 = measured.position - reference.position;
+    const Vector3<Scalar> e1_dot = measured.velocity - reference.velocity;
+    const Vector3<Scalar> e2 = e1_dot + k.k1.cwiseProduct(e1);
 
     // Desired specific force f_d = g a3 + etaddot_d - e1 - k1 e1dot - k2 e2: the vector that makes
     // V2-dot = -e1'k1e1 - e2'k2e2 when Fbar Rf = f_d (corrected (24)-(26)).
-    d.desired_force =
-        reference.acceleration - err.e1 - k.k1.cwiseProduct(err.e1_dot) - k.k2.cwiseProduct(err.e2);
-    d.desired_force[2] += settings_.gravity;
+    const Vector3<Scalar> force =
+        reference.acceleration - e1 - k.k1.cwiseProduct(e1_dot) - k.k2.cwiseProduct(e2) + gravity_;
 
-    out.thrust_axis = thrust_direction(measured.euler);
-    d.cos_tilt = out.thrust_axis[2];
-    d.e2_dot_thrust_axis = err.e2.dot(out.thrust_axis);
+    const Vector3<Scalar> axis = thrust_direction(measured.euler);  // Rf = R a3, eqs (8)-(10)
+    const Scalar e2_axis = e2.dot(axis);
 
     // Nominal thrust: vector law Fbar = f_d' Rf, or eq (40) corrected,
     // Fbar = (e2' Rf)^-1 e2' (g a3 + etaddot_d - k1 e1dot - e1 - k2 e2) = e2' f_d / e2' Rf.
-    if (settings_.thrust_law == ThrustLaw::kPaperEq40 &&
-        std::abs(d.e2_dot_thrust_axis) >= settings_.eq40_guard) {
-      d.nominal.thrust = err.e2.dot(d.desired_force) / d.e2_dot_thrust_axis;
+    const bool eq40 = settings_.thrust_law == ThrustLaw::kPaperEq40;
+    Scalar thrust;
+    if (eq40 && std::abs(e2_axis) >= settings_.eq40_guard) {
+      thrust = e2.dot(force) / e2_axis;
     } else {
-      if (settings_.thrust_law == ThrustLaw::kPaperEq40)
-        out.report.raise(StatusFlag::kThrustLawGuard);
-      d.nominal.thrust = d.desired_force.dot(out.thrust_axis);
+      if (eq40) report.raise(StatusFlag::kThrustLawGuard);
+      thrust = force.dot(axis);
     }
 
     // Tilt checks on the measured attitude and on the desired force.
-    const Scalar force_norm = d.desired_force.norm();
-    if (d.cos_tilt < cos_max_tilt_ || d.desired_force[2] < cos_max_tilt_ * force_norm) {
-      out.report.raise(StatusFlag::kTiltLimit);
+    if (axis[2] < cos_max_tilt_ || force[2] < cos_max_tilt_ * force.norm()) {
+      report.raise(StatusFlag::kTiltLimit);
     }
 
     // Attitude references, eqs (61)-(62): from f_d (kVector) or from the trajectory's
     // feed-forward force etaddot_d + g a3 (kPaperEq40, Section 3.4).
-    Vector3<Scalar> source = d.desired_force;
-    if (settings_.thrust_law == ThrustLaw::kPaperEq40) {
-      source = reference.acceleration;
-      source[2] += settings_.gravity;
-    }
-    AttitudeTarget<Scalar>& target = d.attitude;
-    target.angle[2] = reference.yaw;
-    target.rate[2] = reference.yaw_rate;
-    target.acceleration[2] = reference.yaw_acceleration;
+    const Vector3<Scalar> source =
+        eq40 ? Vector3<Scalar>(reference.acceleration + gravity_) : force;
+    Vector3<Scalar> angle_d, rate_d, acceleration_d;
+    Scalar roll_command, pitch_command;
     if (settings_.attitude_reference == AttitudeReference::kFeedForward) {
       // Exact derivatives from jerk and snap (for kVector the feedback part of f_d is held).
       const RollPitchReference<Scalar> rp =
           roll_pitch_from_force(source, reference.jerk, reference.snap, reference.yaw,
                                 reference.yaw_rate, reference.yaw_acceleration);
-      out.report.merge(rp.report);
-      d.attitude_command << rp.roll, rp.pitch;
-      target.angle.template head<2>() << rp.roll, rp.pitch;
-      target.rate.template head<2>() << rp.roll_rate, rp.pitch_rate;
-      target.acceleration.template head<2>() << rp.roll_acceleration, rp.pitch_acceleration;
+      report.merge(rp.report);
+      roll_command = rp.roll;
+      pitch_command = rp.pitch;
+      angle_d = Vector3<Scalar>(rp.roll, rp.pitch, reference.yaw);
+      rate_d = Vector3<Scalar>(rp.roll_rate, rp.pitch_rate, reference.yaw_rate);
+      acceleration_d =
+          Vector3<Scalar>(rp.roll_acceleration, rp.pitch_acceleration, reference.yaw_acceleration);
     } else {
       const RollPitchReference<Scalar> rp = roll_pitch_from_force(source, reference.yaw);
-      out.report.merge(rp.report);
-      d.attitude_command << rp.roll, rp.pitch;
-      for (int axis = 0; axis < 2; ++axis) {
-        const typename CommandFilter<Scalar>::Vector2 x =
-            internal.filter.template segment<2>(2 * axis);
-        target.angle[axis] = x[0];
-        target.rate[axis] = x[1];
-        target.acceleration[axis] = filter_.acceleration(x, d.attitude_command[axis]);
-      }
+      report.merge(rp.report);
+      roll_command = rp.roll;
+      pitch_command = rp.pitch;
+      const Vector4<Scalar>& x = internal.filter;  // (phi_d, phidot_d, theta_d, thetadot_d)
+      angle_d = Vector3<Scalar>(x[0], x[2], reference.yaw);
+      rate_d = Vector3<Scalar>(x[1], x[3], reference.yaw_rate);
+      acceleration_d = Vector3<Scalar>(
+          filter_.acceleration(typename CommandFilter<Scalar>::Vector2(x[0], x[1]), roll_command),
+          filter_.acceleration(typename CommandFilter<Scalar>::Vector2(x[2], x[3]), pitch_command),
+          reference.yaw_acceleration);
     }
 
     // Steps 3-8: e3 = phi - phi_d, e4 = e3dot + k3 e3 (and pitch, yaw alike).
-    err.angle = measured.euler - target.angle;
-    err.angle_dot = measured.euler_rate - target.rate;
-    err.rate = err.angle_dot + k.angle.cwiseProduct(err.angle);
+    const Vector3<Scalar> angle_error = measured.euler - angle_d;
+    const Vector3<Scalar> angle_error_dot = measured.euler_rate - rate_d;
+    const Vector3<Scalar> rate_error = angle_error_dot + k.angle.cwiseProduct(angle_error);
 
-    // Eqs (41)-(43): taubar = -e3 - k3 e3dot - k4 e4 + phiddot_d - rhohat_phi thetadot psidot.
+    // Eqs (41)-(43): taubar = -e3 - k3 e3dot - k4 e4 + phiddot_d - rhohat_phi thetadot psidot,
+    // with rhohat clamped into its bounds.
     const Vector3<Scalar>& r = measured.euler_rate;
-    out.coupling_regressor = Vector3<Scalar>(r[1] * r[2], r[0] * r[2], r[0] * r[1]);
-    d.nominal.torque = -err.angle - k.angle.cwiseProduct(err.angle_dot) -
-                       k.rate.cwiseProduct(err.rate) + target.acceleration -
-                       est.coupling.cwiseProduct(out.coupling_regressor);
-    return out;
+    const Vector3<Scalar> regressor(r[1] * r[2], r[0] * r[2], r[0] * r[1]);
+    const Vector3<Scalar> coupling(clamped_coefficient(internal.estimates, 4),
+                                   clamped_coefficient(internal.estimates, 5),
+                                   clamped_coefficient(internal.estimates, 6));
+    const Vector3<Scalar> torque = -angle_error - k.angle.cwiseProduct(angle_error_dot) -
+                                   k.rate.cwiseProduct(rate_error) + acceleration_d -
+                                   coupling.cwiseProduct(regressor);
+
+    // Stores only from here on.
+    d.errors.e1 = e1;
+    d.errors.e1_dot = e1_dot;
+    d.errors.e2 = e2;
+    d.errors.angle = angle_error;
+    d.errors.angle_dot = angle_error_dot;
+    d.errors.rate = rate_error;
+    d.nominal.thrust = thrust;
+    d.nominal.torque = torque;
+    d.attitude.angle = angle_d;
+    d.attitude.rate = rate_d;
+    d.attitude.acceleration = acceleration_d;
+    d.attitude_command = Eigen::Matrix<Scalar, 2, 1>(roll_command, pitch_command);
+    d.desired_force = force;
+    d.e2_dot_thrust_axis = e2_axis;
+    d.cos_tilt = axis[2];
+    thrust_axis = axis;
+    coupling_regressor = regressor;
+    return true;
   }
 
   /// Raw (unprojected) adaptive-law rates (44)-(47) with sigma-modification and dead-zone:
@@ -241,8 +278,13 @@ class BacksteppingLaws {
   ///   minus gamma sigma (c_hat - c_nominal).
   Vector7<Scalar> raw_adaptation(const LawEvaluation<Scalar>& eval,
                                  const CoefficientEstimates<Scalar>& estimates) const noexcept {
+    return raw_adaptation(eval.diagnostics, eval.coupling_regressor, estimates);
+  }
+  /// raw_adaptation() from the parts evaluate_into() wrote.
+  Vector7<Scalar> raw_adaptation(const BacksteppingDiagnostics<Scalar>& d,
+                                 const Vector3<Scalar>& coupling_regressor,
+                                 const CoefficientEstimates<Scalar>& estimates) const noexcept {
     Vector7<Scalar> driver;
-    const auto& d = eval.diagnostics;
     const auto& ch = settings_.adaptation.channel;
     const Scalar thrust_scale = ch[0].dead_zone > Scalar(0)
                                     ? detail::dead_zone_scale(d.errors.e2.norm(), ch[0].dead_zone)
@@ -255,13 +297,12 @@ class BacksteppingLaws {
       const Scalar s_coupling =
           detail::dead_zone_scale(std::abs(e), ch[std::size_t(4 + i)].dead_zone);
       driver[1 + i] = -d.nominal.torque[i] * e * s_torque;
-      driver[4 + i] = e * eval.coupling_regressor[i] * s_coupling;
+      driver[4 + i] = e * coupling_regressor[i] * s_coupling;
     }
-    const Vector7<Scalar> c_hat = estimates.to_vector();
     Vector7<Scalar> rate;
     for (int i = 0; i < kCoefficientCount; ++i) {
       const auto& c = ch[std::size_t(i)];
-      rate[i] = c.rate * (driver[i] - c.leakage * (c_hat[i] - settings_.nominal[i]));
+      rate[i] = c.rate * (driver[i] - c.leakage * (estimates[i] - settings_.nominal[i]));
     }
     return rate;
   }
@@ -293,18 +334,31 @@ class BacksteppingLaws {
   /// the command filter exactly for its input held over the step.
   State advance(const LawEvaluation<Scalar>& eval, const State& internal, Scalar dt) noexcept {
     State next = internal;
-    if (!eval.valid) return next;
-    next.estimates = CoefficientEstimates<Scalar>::from_vector(projection_.step(
-        internal.estimates.to_vector(), raw_adaptation(eval, internal.estimates), dt));
-    if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
-      for (int axis = 0; axis < 2; ++axis) {
-        const typename CommandFilter<Scalar>::Vector2 x =
-            internal.filter.template segment<2>(2 * axis);
-        next.filter.template segment<2>(2 * axis) =
-            filter_.step(x, eval.diagnostics.attitude_command[axis], dt);
-      }
-    }
+    if (eval.valid) advance_in_place(eval.diagnostics, eval.coupling_regressor, next, dt);
     return next;
+  }
+
+  /// advance() on the caller's state, from the parts evaluate_into() wrote (valid evaluations
+  /// only).
+  void advance_in_place(const BacksteppingDiagnostics<Scalar>& d,
+                        const Vector3<Scalar>& coupling_regressor, State& state,
+                        Scalar dt) noexcept {
+    // BoxProjection::step component by component (same arithmetic, no Vector7 packing).
+    const Vector7<Scalar> raw = raw_adaptation(d, coupling_regressor, state.estimates);
+    for (int i = 0; i < kCoefficientCount; ++i) {
+      const Scalar c = state.estimates[i];
+      const Scalar lo = projection_.lower[i], hi = projection_.upper[i];
+      state.estimates[i] =
+          clamp_finite(c + dt * project_smooth(c, raw[i], lo, hi, layer_[i]), lo, hi);
+    }
+    if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
+      Vector4<Scalar>& x = state.filter;
+      const typename CommandFilter<Scalar>::Vector2 roll = filter_.step(
+          typename CommandFilter<Scalar>::Vector2(x[0], x[1]), d.attitude_command[0], dt);
+      const typename CommandFilter<Scalar>::Vector2 pitch = filter_.step(
+          typename CommandFilter<Scalar>::Vector2(x[2], x[3]), d.attitude_command[1], dt);
+      x = Vector4<Scalar>(roll[0], roll[1], pitch[0], pitch[1]);
+    }
   }
 
   /// Filter state at rest on the current raw roll/pitch command (for reset at the first sample).
@@ -315,8 +369,16 @@ class BacksteppingLaws {
   }
 
   /// Estimates clamped into the bounds (a continuous-time solver may step slightly outside).
+  /// Coefficient i of `e` clamped into its bounds.
+  Scalar clamped_coefficient(const CoefficientEstimates<Scalar>& e, int i) const noexcept {
+    return clamp_finite(e[i], projection_.lower[i], projection_.upper[i]);
+  }
+
   CoefficientEstimates<Scalar> clamped(const CoefficientEstimates<Scalar>& e) const noexcept {
-    return CoefficientEstimates<Scalar>::from_vector(projection_.clamp(e.to_vector()));
+    CoefficientEstimates<Scalar> c;
+    for (int i = 0; i < kCoefficientCount; ++i)  // BoxProjection::clamp without packing
+      c[i] = clamp_finite(e[i], projection_.lower[i], projection_.upper[i]);
+    return c;
   }
 
  private:
@@ -324,6 +386,8 @@ class BacksteppingLaws {
   CommandFilter<Scalar> filter_{};
   BoxProjection<Scalar, kCoefficientCount> projection_{};
   Scalar cos_max_tilt_ = Scalar(0.54);
+  Vector7<Scalar> layer_ = Vector7<Scalar>::Zero();  // smooth projection widths, absolute
+  Vector3<Scalar> gravity_ = Vector3<Scalar>(Scalar(0), Scalar(0), Scalar(9.8));  // g a3
 };
 
 }  // namespace quadctl

@@ -96,10 +96,9 @@ class CommandFilter {
       phi_ = transition(dt);
       cached_dt_ = dt;
     }
-    const Vector2 offset(state[0] - input, state[1]);
-    Vector2 next = phi_ * offset;
-    next[0] += input;
-    return next;
+    const Scalar o0 = state[0] - input, o1 = state[1];
+    // Built in one go (writing next[0] after a vector product stalls the next vector load).
+    return Vector2(phi_(0, 0) * o0 + phi_(0, 1) * o1 + input, phi_(1, 0) * o0 + phi_(1, 1) * o1);
   }
 
  private:

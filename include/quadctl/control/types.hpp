@@ -181,6 +181,16 @@ struct CoefficientEstimates {
     return std::isfinite(thrust) && torque.allFinite() && coupling.allFinite();
   }
 
+  /// Coefficient i in Coefficient order (0 thrust, 1-3 torque, 4-6 coupling), without packing a
+  /// Vector7: the per-step paths use this (packing scalars and re-reading them as vectors costs
+  /// store-forwarding stalls).
+  Scalar operator[](int i) const noexcept {
+    return i == 0 ? thrust : i < 4 ? torque[i - 1] : coupling[i - 4];
+  }
+  Scalar& operator[](int i) noexcept {
+    return i == 0 ? thrust : i < 4 ? torque[i - 1] : coupling[i - 4];
+  }
+
   /// The true coefficients of the torque-input form for a rigid body: (m, I, rho).
   static CoefficientEstimates from_params(const RigidBodyParams<Scalar>& params) noexcept {
     CoefficientEstimates c;

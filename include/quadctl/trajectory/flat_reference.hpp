@@ -68,12 +68,16 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& f
     return out;
   }
   const detail::YawFrame<Scalar> frame{std::cos(yaw), std::sin(yaw)};
-  const Vector3<Scalar> b = force / norm;
-  const Scalar a = detail::clamp_sine(frame.along(b), out.report);
-  const Scalar cos_pitch = sqrt(Scalar(1) - a * a);
-  const Scalar q = detail::clamp_sine(frame.across(b) / cos_pitch, out.report);
+  // With A = A(f), C = C(f): a = A/|f| and c/cos(theta) = C / sqrt(|f|^2 - A^2) (since
+  // cos(theta) = sqrt(1 - a^2)): two independent sqrt-divide chains instead of one serial chain
+  // through b = f/|f|. A clamped a falls back to the unit-vector form.
+  const Scalar along = frame.along(force), across = frame.across(force);
+  const Scalar a_raw = along / norm;
+  const Scalar a = detail::clamp_sine(a_raw, out.report);
+  const Scalar q = a == a_raw ? across / sqrt(force.squaredNorm() - along * along)
+                              : (across / norm) / sqrt(Scalar(1) - a * a);
   out.pitch = asin(a);
-  out.roll = asin(q);
+  out.roll = asin(detail::clamp_sine(q, out.report));
   return out;
 }
 
