@@ -201,6 +201,67 @@ TYPED_TEST(AdaptiveBackstepping, StepReturnsComputeAndAdvancesTheState) {
   }
 }
 
+// The flight-loop step evaluates in place (evaluate_into, advance_in_place); it must equal the
+// pure path bit for bit: compute() for the result (command, report, every diagnostics field) and
+// laws().advance(laws().evaluate(...)) for the next state, for every formulation, over a run that
+// drives estimates onto their bounds and passes invalid input.
+TYPED_TEST(AdaptiveBackstepping, InPlaceStepEqualsThePurePathBitForBit) {
+  using S = TypeParam;
+  auto eq40 = AdaptiveBacksteppingConfig<S>::paper_simulation();
+  eq40.thrust_law = ThrustLaw::kPaperEq40;
+  eq40.attitude_reference = AttitudeReference::kFeedForward;
+  auto smooth = AdaptiveBacksteppingConfig<S>::paper_simulation();
+  smooth.projection = ProjectionKind::kSmooth;
+  smooth.adaptation.set_rates(S(40), S(1), S(30));  // fast: reaches the bounds
+  for (const auto& cfg : {AdaptiveBacksteppingConfig<S>{}, eq40, smooth}) {
+    AdaptiveBacksteppingController<S> c(cfg);
+    State<S> s = perturbed_state<S>();
+    FlatOutput<S> ref = moving_reference<S>();
+    c.reset(c.estimates(), s, ref);
+    BacksteppingLaws<S> laws = c.laws();  // advance() caches the filter's transition matrix
+    bool saw_bound = false;
+    for (int k = 0; k < 300; ++k) {
+      const S t = S(0.01) * S(k);
+      s.position[0] = S(0.35) + S(0.3) * std::sin(t);
+      s.euler[1] = S(-0.03) + S(0.2) * std::cos(S(2) * t);
+      s.euler_rate[2] = S(0.5) * std::sin(S(3) * t);
+      ref.yaw = S(0.2) + t;
+      if (k == 150) s.velocity[1] = std::numeric_limits<S>::quiet_NaN();
+      if (k == 151) s.velocity[1] = S(0.3);
+      const auto before = c.state();
+      const auto expected = c.compute(s, ref, before);
+      const auto expected_next = laws.advance(laws.evaluate(s, ref, before), before, S(2e-3));
+      const auto r = c.step(s, ref, S(2e-3));
+      ASSERT_EQ(r.command.thrust, expected.command.thrust) << k;
+      ASSERT_EQ(r.command.torque, expected.command.torque) << k;
+      ASSERT_EQ(r.report.flags, expected.report.flags) << k;
+      ASSERT_EQ(r.report.status, expected.report.status) << k;
+      const auto& d = r.diagnostics;
+      const auto& e = expected.diagnostics;
+      ASSERT_EQ(d.errors.e1, e.errors.e1);
+      ASSERT_EQ(d.errors.e1_dot, e.errors.e1_dot);
+      ASSERT_EQ(d.errors.e2, e.errors.e2);
+      ASSERT_EQ(d.errors.angle, e.errors.angle);
+      ASSERT_EQ(d.errors.angle_dot, e.errors.angle_dot);
+      ASSERT_EQ(d.errors.rate, e.errors.rate);
+      ASSERT_EQ(d.nominal.thrust, e.nominal.thrust);
+      ASSERT_EQ(d.nominal.torque, e.nominal.torque);
+      ASSERT_EQ(d.attitude.angle, e.attitude.angle);
+      ASSERT_EQ(d.attitude.rate, e.attitude.rate);
+      ASSERT_EQ(d.attitude.acceleration, e.attitude.acceleration);
+      ASSERT_EQ(d.attitude_command, e.attitude_command);
+      ASSERT_EQ(d.desired_force, e.desired_force);
+      ASSERT_EQ(d.e2_dot_thrust_axis, e.e2_dot_thrust_axis);
+      ASSERT_EQ(d.cos_tilt, e.cos_tilt);
+      ASSERT_EQ(c.state().to_vector(), expected_next.to_vector()) << k;
+      saw_bound = saw_bound || r.report.has(StatusFlag::kEstimateAtBound);
+    }
+    if (cfg.projection == ProjectionKind::kSmooth) {
+      EXPECT_TRUE(saw_bound);
+    }
+  }
+}
+
 TYPED_TEST(AdaptiveBackstepping, Eq40GuardFallsBackToVectorLaw) {
   using S = TypeParam;
   AdaptiveBacksteppingConfig<S> cfg;

@@ -36,6 +36,24 @@ TEST(CoefficientEstimates, FromParamsUsesCorrectedRho) {
   EXPECT_DOUBLE_EQ(c.coupling[2], (3e-3 - 4e-3) / 6e-3);
 }
 
+TEST(CoefficientEstimates, IndexFollowsCoefficientOrderAndMatchesToVector) {
+  CoefficientEstimates<double> c;
+  c.thrust = 1.5;
+  c.torque = Vector3d(2.0, 3.0, 4.0);
+  c.coupling = Vector3d(-0.5, 0.25, -0.125);
+  const Vector7<double> v = c.to_vector();
+  for (int i = 0; i < kCoefficientCount; ++i)
+    EXPECT_EQ(c[i], v[i]) << i;
+  EXPECT_EQ(c[static_cast<int>(Coefficient::kTorqueZ)], 4.0);
+  EXPECT_EQ(c[static_cast<int>(Coefficient::kCouplingX)], -0.5);
+  c[0] = 7.0;
+  c[3] = 8.0;
+  c[6] = 9.0;
+  EXPECT_EQ(c.thrust, 7.0);
+  EXPECT_EQ(c.torque[2], 8.0);
+  EXPECT_EQ(c.coupling[2], 9.0);
+}
+
 TEST(BacksteppingGains, DefaultsAreSectionFourAndValidationNamesTheField) {
   BacksteppingGains<double> g;
   EXPECT_DOUBLE_EQ(g.k1[1], 6.37);
