@@ -323,18 +323,25 @@ class AdaptiveMotorSpeedController {
       r.report.raise(StatusFlag::kInvalidTimeStep, StepStatus::kInvalidInput);
       return r;
     }
-    const LawEvaluation<Scalar> eval = laws_.evaluate(measured, reference, state_);
-    Result r = map(eval, state_);
-    InternalState next = laws_.advance(eval, state_, dt);
-    if (r.motor.held != 0U) {
-      Vector7<Scalar> v = next.estimates.to_vector();
-      const Vector7<Scalar> before = state_.estimates.to_vector();
-      for (int i = 0; i < kCoefficientCount; ++i) {
-        if ((r.motor.held & (1U << unsigned(i))) != 0U) v[i] = before[i];
-      }
-      next.estimates = CoefficientEstimates<Scalar>::from_vector(v);
+    // In place, as AdaptiveBacksteppingController::step(): diagnostics evaluated straight into
+    // the result, state advanced where it lives; state_ is always inside the bounds.
+    Result r;
+    Vector3<Scalar> thrust_axis, regressor;
+    if (!laws_.evaluate_into(measured, reference, state_, r.diagnostics, thrust_axis, regressor,
+                             r.report)) {
+      const StepReport report = r.report;
+      r = hover(state_);
+      r.report.merge(report);
+      return r;
     }
-    state_ = next;
+    apply(state_.estimates, r);
+    const CoefficientEstimates<Scalar> before = state_.estimates;
+    laws_.advance_in_place(r.diagnostics, regressor, state_, dt);
+    if (r.motor.held != 0U) {
+      for (int i = 0; i < kCoefficientCount; ++i) {
+        if ((r.motor.held & (1U << unsigned(i))) != 0U) state_.estimates[i] = before[i];
+      }
+    }
     return r;
   }
 
@@ -377,8 +384,14 @@ class AdaptiveMotorSpeedController {
     Result r;
     r.report = eval.report;
     r.diagnostics = eval.diagnostics;
-    const CoefficientEstimates<Scalar> est = laws_.clamped(internal.estimates);
-    const NominalInputs<Scalar>& nominal = eval.diagnostics.nominal;
+    apply(laws_.clamped(internal.estimates), r);
+    return r;
+  }
+
+  // Eqs (49), (53)-(56) and (60) on a result whose diagnostics and report are filled, for
+  // estimates inside the bounds.
+  void apply(const CoefficientEstimates<Scalar>& est, Result& r) const noexcept {
+    const NominalInputs<Scalar>& nominal = r.diagnostics.nominal;
     // c_hat s .* (Fbar, taubar): the wrench the nominal rotor would give for the speeds of (60).
     Wrench<Scalar> request;
     request.thrust = est.thrust * nominal.thrust;
@@ -414,15 +427,14 @@ class AdaptiveMotorSpeedController {
       }
     }
     const auto& ch = config_.base.adaptation.channel;
-    const Vector7<Scalar> v = est.to_vector();
     const auto& proj = laws_.projection();
     for (int i = 0; i < kCoefficientCount; ++i) {
-      if (ch[std::size_t(i)].rate > Scalar(0) && (v[i] <= proj.lower[i] || v[i] >= proj.upper[i])) {
+      if (ch[std::size_t(i)].rate > Scalar(0) &&
+          (est[i] <= proj.lower[i] || est[i] >= proj.upper[i])) {
         r.report.raise(StatusFlag::kEstimateAtBound);
         break;
       }
     }
-    return r;
   }
 
   Config config_;

@@ -184,7 +184,9 @@ class BacksteppingLaws {
     const Vector3<Scalar> force =
         reference.acceleration - e1 - k.k1.cwiseProduct(e1_dot) - k.k2.cwiseProduct(e2) + gravity_;
 
-    const Vector3<Scalar> axis = thrust_direction(measured.euler);  // Rf = R a3, eqs (8)-(10)
+    // Rf = R a3, eqs (8)-(10), from the inline sin_cos (the three overlap; libm calls do not).
+    const Vector3<Scalar> axis = thrust_direction(
+        sin_cos(measured.euler[0]), sin_cos(measured.euler[1]), sin_cos(measured.euler[2]));
     const Scalar e2_axis = e2.dot(axis);
 
     // Nominal thrust: vector law Fbar = f_d' Rf, or eq (40) corrected,
@@ -284,26 +286,9 @@ class BacksteppingLaws {
   Vector7<Scalar> raw_adaptation(const BacksteppingDiagnostics<Scalar>& d,
                                  const Vector3<Scalar>& coupling_regressor,
                                  const CoefficientEstimates<Scalar>& estimates) const noexcept {
-    Vector7<Scalar> driver;
-    const auto& ch = settings_.adaptation.channel;
-    const Scalar thrust_scale = ch[0].dead_zone > Scalar(0)
-                                    ? detail::dead_zone_scale(d.errors.e2.norm(), ch[0].dead_zone)
-                                    : Scalar(1);  // skip the sqrt when no dead-zone is set
-    driver[0] = -d.nominal.thrust * d.e2_dot_thrust_axis * thrust_scale;
-    for (int i = 0; i < 3; ++i) {
-      const Scalar e = d.errors.rate[i];
-      const Scalar s_torque =
-          detail::dead_zone_scale(std::abs(e), ch[std::size_t(1 + i)].dead_zone);
-      const Scalar s_coupling =
-          detail::dead_zone_scale(std::abs(e), ch[std::size_t(4 + i)].dead_zone);
-      driver[1 + i] = -d.nominal.torque[i] * e * s_torque;
-      driver[4 + i] = e * coupling_regressor[i] * s_coupling;
-    }
     Vector7<Scalar> rate;
-    for (int i = 0; i < kCoefficientCount; ++i) {
-      const auto& c = ch[std::size_t(i)];
-      rate[i] = c.rate * (driver[i] - c.leakage * (estimates[i] - settings_.nominal[i]));
-    }
+    for (int i = 0; i < kCoefficientCount; ++i)
+      rate[i] = raw_rate(i, d, coupling_regressor, estimates[i]);
     return rate;
   }
 
@@ -343,13 +328,19 @@ class BacksteppingLaws {
   void advance_in_place(const BacksteppingDiagnostics<Scalar>& d,
                         const Vector3<Scalar>& coupling_regressor, State& state,
                         Scalar dt) noexcept {
-    // BoxProjection::step component by component (same arithmetic, no Vector7 packing).
-    const Vector7<Scalar> raw = raw_adaptation(d, coupling_regressor, state.estimates);
+    // BoxProjection::step component by component (same arithmetic, no Vector7 packing). A
+    // channel with gamma = 0 has a zero raw rate (gamma times a finite driver), so its Euler step
+    // is the estimate itself: only the clamp is left.
+    const auto& ch = settings_.adaptation.channel;
     for (int i = 0; i < kCoefficientCount; ++i) {
       const Scalar c = state.estimates[i];
       const Scalar lo = projection_.lower[i], hi = projection_.upper[i];
-      state.estimates[i] =
-          clamp_finite(c + dt * project_smooth(c, raw[i], lo, hi, layer_[i]), lo, hi);
+      Scalar next = c;
+      if (ch[std::size_t(i)].rate != Scalar(0)) {
+        const Scalar raw = raw_rate(i, d, coupling_regressor, c);
+        next = c + dt * project_smooth(c, raw, lo, hi, layer_[i]);
+      }
+      state.estimates[i] = clamp_finite(next, lo, hi);
     }
     if (settings_.attitude_reference == AttitudeReference::kCommandFiltered) {
       Vector4<Scalar>& x = state.filter;
@@ -382,6 +373,27 @@ class BacksteppingLaws {
   }
 
  private:
+  // Channel i of (44)-(47) before projection: gamma (driver - sigma (c_hat - c_nominal)), the
+  // driver -Fbar e2'Rf (i = 0), -taubar_j e_{2j+4} (torque), e_{2j+4} w_j (coupling), each
+  // times the dead-zone scale of its driving error.
+  Scalar raw_rate(int i, const BacksteppingDiagnostics<Scalar>& d,
+                  const Vector3<Scalar>& coupling_regressor, Scalar estimate) const noexcept {
+    const AdaptationChannel<Scalar>& c = settings_.adaptation.channel[std::size_t(i)];
+    Scalar driver;
+    if (i == 0) {
+      const Scalar scale = c.dead_zone > Scalar(0)
+                               ? detail::dead_zone_scale(d.errors.e2.norm(), c.dead_zone)
+                               : Scalar(1);  // skip the sqrt when no dead-zone is set
+      driver = -d.nominal.thrust * d.e2_dot_thrust_axis * scale;
+    } else {
+      const int axis = (i - 1) % 3;
+      const Scalar e = d.errors.rate[axis];
+      const Scalar scale = detail::dead_zone_scale(std::abs(e), c.dead_zone);
+      driver = i < 4 ? -d.nominal.torque[axis] * e * scale : e * coupling_regressor[axis] * scale;
+    }
+    return c.rate * (driver - c.leakage * (estimate - settings_.nominal[i]));
+  }
+
   BacksteppingLawSettings<Scalar> settings_{};
   CommandFilter<Scalar> filter_{};
   BoxProjection<Scalar, kCoefficientCount> projection_{};

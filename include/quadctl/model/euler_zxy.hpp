@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "quadctl/core/types.hpp"
 
@@ -26,6 +27,54 @@ inline Matrix3<Scalar> rotation_zxy(const Vector3<Scalar>& euler) noexcept {
       cth * spsi + sphi * sth * cpsi, cphi * cpsi, sth * spsi - sphi * cth * cpsi,    //
       -cphi * sth, sphi, cphi * cth;
   return r;
+}
+
+/// sin and cos of one angle.
+template <typename Scalar>
+struct SinCos {
+  Scalar sin = Scalar(0);
+  Scalar cos = Scalar(1);
+};
+
+/// sin(x) and cos(x) inline, for the controllers' per-step path. double: Cody-Waite reduction
+/// r = x - n pi/2 (pi/2 split into 33 + 33 + 53 bits, so n * part is exact for |n| < 2^20) and
+/// the Taylor polynomials of sin and cos on |r| <= pi/4 to degree 15 and 16 (truncation
+/// < 1e-17), in Estrin form: within 2 ulp of the exact values (tested), and several of them
+/// overlap where libm calls run one after another. |x| > 1e5 and non-finite x go to
+/// std::sin/std::cos. float: std::sin/std::cos (the float library calls are already cheap).
+template <typename Scalar>
+inline SinCos<Scalar> sin_cos(Scalar x) noexcept {
+  if constexpr (std::is_same_v<Scalar, double>) {
+    if (!(std::abs(x) <= 1e5)) return {std::sin(x), std::cos(x)};
+    // n = round(x 2/pi) by the 1.5 * 2^52 trick (default rounding mode; no SSE4.1 needed).
+    const double n = (x * 0x1.45f306dc9c883p-1 + 0x1.8p52) - 0x1.8p52;
+    const double r =
+        ((x - n * 0x1.921fb54400000p+0) - n * 0x1.0b4611a600000p-34) - n * 0x1.3198a2e037073p-69;
+    const double z = r * r, z2 = z * z, z4 = z2 * z2;
+    const double ps =
+        (-1.0 / 6 + z * (1.0 / 120)) + z2 * (-1.0 / 5040 + z * (1.0 / 362880)) +
+        z4 * ((-1.0 / 39916800 + z * (1.0 / 6227020800)) + z2 * (-1.0 / 1307674368000));
+    const double pc =
+        (1.0 / 24 + z * (-1.0 / 720)) + z2 * (1.0 / 40320 + z * (-1.0 / 3628800)) +
+        z4 * ((1.0 / 479001600 + z * (-1.0 / 87178291200)) + z2 * (1.0 / 20922789888000));
+    const double s = r + (r * z) * ps;
+    const double c = (1.0 - 0.5 * z) + z2 * pc;
+    const long quadrant = static_cast<long>(n);  // x = r + quadrant pi/2
+    const double s1 = (quadrant & 1) != 0 ? c : s;
+    const double c1 = (quadrant & 1) != 0 ? s : c;
+    return {(quadrant & 2) != 0 ? -s1 : s1, ((quadrant + 1) & 2) != 0 ? -c1 : c1};
+  } else {
+    return {std::sin(x), std::cos(x)};
+  }
+}
+
+/// Rf = R a3 from the sines and cosines of (phi, theta, psi), eqs (8)-(10), for callers that
+/// already hold them.
+template <typename Scalar>
+inline Vector3<Scalar> thrust_direction(const SinCos<Scalar>& phi, const SinCos<Scalar>& theta,
+                                        const SinCos<Scalar>& psi) noexcept {
+  return Vector3<Scalar>(theta.sin * psi.cos + phi.sin * theta.cos * psi.sin,
+                         theta.sin * psi.sin - phi.sin * theta.cos * psi.cos, phi.cos * theta.cos);
 }
 
 /// Third column of R, R a3 = Rf (the thrust direction in the world frame), eqs (8)-(10).

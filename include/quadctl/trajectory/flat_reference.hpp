@@ -12,6 +12,7 @@
 
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
+#include "quadctl/model/euler_zxy.hpp"
 #include "quadctl/trajectory/flat_output.hpp"
 
 namespace quadctl {
@@ -40,6 +41,10 @@ namespace detail {
 template <typename Scalar>
 struct YawFrame {
   Scalar cos_yaw, sin_yaw;
+  static YawFrame of(Scalar yaw) noexcept {
+    const SinCos<Scalar> t = sin_cos(yaw);  // model/euler_zxy.hpp: inline for double
+    return {t.cos, t.sin};
+  }
   Scalar along(const Vector3<Scalar>& v) const noexcept { return v[0] * cos_yaw + v[1] * sin_yaw; }
   Scalar across(const Vector3<Scalar>& v) const noexcept { return v[0] * sin_yaw - v[1] * cos_yaw; }
 };
@@ -67,7 +72,7 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& f
     out.report.raise(StatusFlag::kAsinClamped);
     return out;
   }
-  const detail::YawFrame<Scalar> frame{std::cos(yaw), std::sin(yaw)};
+  const detail::YawFrame<Scalar> frame = detail::YawFrame<Scalar>::of(yaw);
   // With A = A(f), C = C(f): a = A/|f| and c/cos(theta) = C / sqrt(|f|^2 - A^2) (since
   // cos(theta) = sqrt(1 - a^2)): two independent sqrt-divide chains instead of one serial chain
   // through b = f/|f|. A clamped a falls back to the unit-vector form.
@@ -96,7 +101,7 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& f
     out.report.raise(StatusFlag::kAsinClamped);
     return out;
   }
-  const detail::YawFrame<Scalar> frame{std::cos(yaw), std::sin(yaw)};
+  const detail::YawFrame<Scalar> frame = detail::YawFrame<Scalar>::of(yaw);
   // Unit vector b = f/n and its derivatives: f = n b, f' = n' b + n b', f'' = n'' b + 2 n' b' + n
   // b''.
   const Vector3<Scalar> b = force / n;
