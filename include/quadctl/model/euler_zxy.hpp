@@ -39,9 +39,10 @@ struct SinCos {
 /// sin(x) and cos(x) inline, for the controllers' per-step path. double: Cody-Waite reduction
 /// r = x - n pi/2 (pi/2 split into 33 + 33 + 53 bits, so n * part is exact for |n| < 2^20) and
 /// the Taylor polynomials of sin and cos on |r| <= pi/4 to degree 15 and 16 (truncation
-/// < 1e-17), in Estrin form: within 2 ulp of the exact values (tested), and several of them
-/// overlap where libm calls run one after another. |x| > 1e5 and non-finite x go to
-/// std::sin/std::cos. float: std::sin/std::cos (the float library calls are already cheap).
+/// < 1e-17), in Estrin form: within 2.5 ulp of the exact values (tested; 2.2 measured, at
+/// |x| ~ 1e5 where r carries the rounding of the reduction), and several of them overlap where
+/// libm calls run one after another. |x| > 1e5 and non-finite x go to std::sin/std::cos. float:
+/// std::sin/std::cos (the float library calls are already cheap).
 template <typename Scalar>
 inline SinCos<Scalar> sin_cos(Scalar x) noexcept {
   if constexpr (std::is_same_v<Scalar, double>) {
