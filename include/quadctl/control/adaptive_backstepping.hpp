@@ -260,12 +260,9 @@ class AdaptiveBacksteppingController {
     // the state is advanced where it lives. state_ is always inside the bounds (reset(),
     // set_state() and the projected step clamp it), so its estimates need no clamping here.
     Result r;
-    Vector3<Scalar> thrust_axis, regressor;
-    if (!laws_.evaluate_into(measured, reference, state_, r.diagnostics, thrust_axis, regressor,
-                             r.report)) {
-      const StepReport report = r.report;
-      r = hover(state_);
-      r.report.merge(report);
+    Vector3<Scalar> regressor;
+    if (!laws_.evaluate_step(measured, reference, state_, r, regressor,
+                             [this] { return hover(state_); })) {
       return r;
     }
     apply(state_.estimates, r);

@@ -326,12 +326,9 @@ class AdaptiveMotorSpeedController {
     // In place, as AdaptiveBacksteppingController::step(): diagnostics evaluated straight into
     // the result, state advanced where it lives; state_ is always inside the bounds.
     Result r;
-    Vector3<Scalar> thrust_axis, regressor;
-    if (!laws_.evaluate_into(measured, reference, state_, r.diagnostics, thrust_axis, regressor,
-                             r.report)) {
-      const StepReport report = r.report;
-      r = hover(state_);
-      r.report.merge(report);
+    Vector3<Scalar> regressor;
+    if (!laws_.evaluate_step(measured, reference, state_, r, regressor,
+                             [this] { return hover(state_); })) {
       return r;
     }
     apply(state_.estimates, r);

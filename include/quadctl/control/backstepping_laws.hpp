@@ -274,6 +274,24 @@ class BacksteppingLaws {
     return true;
   }
 
+  /// The flight-loop steps' evaluation: evaluate_into() the result `r` (any type with
+  /// `diagnostics` and `report` members); on rejected input `r` becomes `fallback()` (the
+  /// controller's safe command) with the evaluation's flags merged. Returns the validity.
+  template <typename Result, typename Fallback>
+  bool evaluate_step(const quadctl::State<Scalar>& measured, const FlatOutput<Scalar>& reference,
+                     const State& internal, Result& r, Vector3<Scalar>& coupling_regressor,
+                     Fallback&& fallback) const noexcept {
+    Vector3<Scalar> thrust_axis;
+    if (evaluate_into(measured, reference, internal, r.diagnostics, thrust_axis, coupling_regressor,
+                      r.report)) {
+      return true;
+    }
+    const StepReport report = r.report;
+    r = fallback();
+    r.report.merge(report);
+    return false;
+  }
+
   /// Raw (unprojected) adaptive-law rates (44)-(47) with sigma-modification and dead-zone:
   ///   mhatdot = -gamma_m Fbar e2'Rf, Ihatdot_i = -gamma_i taubar_i e_{2i+2},
   ///   rhohatdot_i = gamma_i e_{2i+2} w_i, each times the dead-zone scale of its driving error,

@@ -430,22 +430,35 @@ class PiecewisePolynomial {
     const Scalar x = first_half ? tau : tau - Scalar(1);
     const Scalar* c = (first_half ? coefficients_[i] : end_coefficients_[i]).data();  // c(a, m)
     Derivatives out;
-    Scalar scale = Scalar(1);
-    for (int k = 0; k < kSampledDerivatives; ++k) {
-      Scalar sum[D];  // axes innermost: contiguous in c, so the compiler can pack them
-      for (int a = 0; a < D; ++a)
-        sum[a] =
-            Scalar(detail::kFalling[k][kMaxPolynomialDegree]) * c[kMaxPolynomialDegree * D + a];
-      for (int m = kMaxPolynomialDegree - 1; m >= k; --m) {
-        const Scalar f = Scalar(detail::kFalling[k][m]);
-        for (int a = 0; a < D; ++a)
-          sum[a] = sum[a] * x + f * c[m * D + a];
-      }
-      for (int a = 0; a < D; ++a)
-        out(a, k) = sum[a] * scale;
-      scale *= inverse_duration;
-    }
+    Scalar scale[kSampledDerivatives];  // T^-k
+    scale[0] = Scalar(1);
+    for (int k = 1; k < kSampledDerivatives; ++k)
+      scale[k] = scale[k - 1] * inverse_duration;
+    derivative_columns(c, x, scale, out, std::make_integer_sequence<int, kSampledDerivatives>{});
     return out;
+  }
+
+  // Column K of sample_segment(), unrolled at compile time (the falling factorials become
+  // immediate constants, the ones of K = 0 disappear): one Horner chain per axis, axes innermost
+  // (contiguous in c, so the compiler can pack them).
+  template <int K>
+  static void derivative_column(const Scalar* c, Scalar x, Scalar scale,
+                                Derivatives& out) noexcept {
+    Scalar sum[D];
+    for (int a = 0; a < D; ++a)
+      sum[a] = Scalar(detail::kFalling[K][kMaxPolynomialDegree]) * c[kMaxPolynomialDegree * D + a];
+    for (int m = kMaxPolynomialDegree - 1; m >= K; --m) {
+      const Scalar f = Scalar(detail::kFalling[K][m]);
+      for (int a = 0; a < D; ++a)
+        sum[a] = K == 0 ? sum[a] * x + c[m * D + a] : sum[a] * x + f * c[m * D + a];
+    }
+    for (int a = 0; a < D; ++a)
+      out(a, K) = K == 0 ? sum[a] : sum[a] * scale;
+  }
+  template <int... K>
+  static void derivative_columns(const Scalar* c, Scalar x, const Scalar* scale, Derivatives& out,
+                                 std::integer_sequence<int, K...>) noexcept {
+    (derivative_column<K>(c, x, scale[K], out), ...);
   }
 
   /// Bucket of t for the segment search: floor((t - t_0) N / (t_N - t_0)) clamped to [0, N - 1];
