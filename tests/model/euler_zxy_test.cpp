@@ -203,47 +203,6 @@ TYPED_TEST(EulerZxyTest, EulerFromRotationRoundTrips) {
   EXPECT_TRUE(euler_zxy_from_rotation(r).allFinite());
 }
 
-// sin_cos against long double sinl/cosl: within 2.5 ulp (measured 2.2, at |x| ~ 1e5 where the
-// reduced argument carries its own rounding; double; float uses the library) over
-// the reduction range, at the quadrant boundaries, for large arguments and the fallbacks.
-TEST(SinCos, WithinTwoAndAHalfUlpOfLongDoubleReference) {
-  const auto ulp_error = [](double got, long double exact) {
-    const double e = static_cast<double>(exact);
-    const double ulp = std::nextafter(std::abs(e), 1e300) - std::abs(e);
-    return static_cast<double>(std::abs(static_cast<long double>(got) - exact)) / ulp;
-  };
-  std::mt19937 rng(17);
-  std::uniform_real_distribution<double> small(-8.0, 8.0);
-  std::uniform_real_distribution<double> large(-1e5, 1e5);
-  double worst = 0.0;
-  const auto check = [&](double x) {
-    const SinCos<double> t = sin_cos(x);
-    const long double lx = x;
-    worst = std::max({worst, ulp_error(t.sin, std::sin(lx)), ulp_error(t.cos, std::cos(lx))});
-  };
-  for (int i = 0; i < 200000; ++i)
-    check(i % 2 == 0 ? small(rng) : large(rng));
-  for (int q = -8; q <= 8; ++q) {  // around multiples of pi/4
-    const double x = q * kPi / 4;
-    check(std::nextafter(x, -1e300));
-    check(x);
-    check(std::nextafter(x, 1e300));
-  }
-  for (const double x : {0.0, -0.0, 1e-300, -1e-20, 99999.5, -1e5})
-    check(x);
-  EXPECT_LT(worst, 2.5);
-  RecordProperty("worst_ulp", std::to_string(worst));
-  EXPECT_EQ(sin_cos(0.0).sin, 0.0);
-  EXPECT_EQ(sin_cos(0.0).cos, 1.0);
-  // Outside the reduction range and non-finite: the library functions.
-  EXPECT_EQ(sin_cos(3e7).sin, std::sin(3e7));
-  EXPECT_EQ(sin_cos(3e7).cos, std::cos(3e7));
-  EXPECT_TRUE(std::isnan(sin_cos(std::numeric_limits<double>::quiet_NaN()).sin));
-  EXPECT_TRUE(std::isnan(sin_cos(std::numeric_limits<double>::infinity()).cos));
-  EXPECT_EQ(sin_cos(0.3F).sin, std::sin(0.3F));
-  EXPECT_EQ(sin_cos(0.3F).cos, std::cos(0.3F));
-}
-
 TYPED_TEST(EulerZxyTest, ThrustDirectionFromSinCosEqualsThirdColumn) {
   using S = TypeParam;
   std::mt19937 rng(3);

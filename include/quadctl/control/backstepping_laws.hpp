@@ -184,7 +184,7 @@ class BacksteppingLaws {
     const Vector3<Scalar> force =
         reference.acceleration - e1 - k.k1.cwiseProduct(e1_dot) - k.k2.cwiseProduct(e2) + gravity_;
 
-    // Rf = R a3, eqs (8)-(10), from the inline sin_cos (the three overlap; libm calls do not).
+    // Rf = R a3, eqs (8)-(10), from one sin/cos pair per angle (shared with the rest of the step).
     const Vector3<Scalar> axis = thrust_direction(
         sin_cos(measured.euler[0]), sin_cos(measured.euler[1]), sin_cos(measured.euler[2]));
     const Scalar e2_axis = e2.dot(axis);

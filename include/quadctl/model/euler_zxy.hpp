@@ -2,7 +2,6 @@
 #pragma once
 
 #include <cmath>
-#include <type_traits>
 
 #include "quadctl/core/types.hpp"
 
@@ -36,37 +35,14 @@ struct SinCos {
   Scalar cos = Scalar(1);
 };
 
-/// sin(x) and cos(x) inline, for the controllers' per-step path. double: Cody-Waite reduction
-/// r = x - n pi/2 (pi/2 split into 33 + 33 + 53 bits, so n * part is exact for |n| < 2^20) and
-/// the Taylor polynomials of sin and cos on |r| <= pi/4 to degree 15 and 16 (truncation
-/// < 1e-17), in Estrin form: within 2.5 ulp of the exact values (tested; 2.2 measured, at
-/// |x| ~ 1e5 where r carries the rounding of the reduction), and several of them overlap where
-/// libm calls run one after another. |x| > 1e5 and non-finite x go to std::sin/std::cos. float:
-/// std::sin/std::cos (the float library calls are already cheap).
+/// sin(x) and cos(x) of one angle from the C library. Both come from one argument so that the
+/// compiler can fuse them into a single sincos call; the per-step laws compute each angle's pair
+/// once and share it (thrust_direction below, eqs (61)-(62)).
 template <typename Scalar>
 inline SinCos<Scalar> sin_cos(Scalar x) noexcept {
-  if constexpr (std::is_same_v<Scalar, double>) {
-    if (!(std::abs(x) <= 1e5)) return {std::sin(x), std::cos(x)};
-    // n = round(x 2/pi) by the 1.5 * 2^52 trick (default rounding mode; no SSE4.1 needed).
-    const double n = (x * 0x1.45f306dc9c883p-1 + 0x1.8p52) - 0x1.8p52;
-    const double r =
-        ((x - n * 0x1.921fb54400000p+0) - n * 0x1.0b4611a600000p-34) - n * 0x1.3198a2e037073p-69;
-    const double z = r * r, z2 = z * z, z4 = z2 * z2;
-    const double ps =
-        (-1.0 / 6 + z * (1.0 / 120)) + z2 * (-1.0 / 5040 + z * (1.0 / 362880)) +
-        z4 * ((-1.0 / 39916800 + z * (1.0 / 6227020800)) + z2 * (-1.0 / 1307674368000));
-    const double pc =
-        (1.0 / 24 + z * (-1.0 / 720)) + z2 * (1.0 / 40320 + z * (-1.0 / 3628800)) +
-        z4 * ((1.0 / 479001600 + z * (-1.0 / 87178291200)) + z2 * (1.0 / 20922789888000));
-    const double s = r + (r * z) * ps;
-    const double c = (1.0 - 0.5 * z) + z2 * pc;
-    const long quadrant = static_cast<long>(n);  // x = r + quadrant pi/2
-    const double s1 = (quadrant & 1) != 0 ? c : s;
-    const double c1 = (quadrant & 1) != 0 ? s : c;
-    return {(quadrant & 2) != 0 ? -s1 : s1, ((quadrant + 1) & 2) != 0 ? -c1 : c1};
-  } else {
-    return {std::sin(x), std::cos(x)};
-  }
+  using std::cos;
+  using std::sin;
+  return {sin(x), cos(x)};
 }
 
 /// Rf = R a3 from the sines and cosines of (phi, theta, psi), eqs (8)-(10), for callers that

@@ -42,7 +42,7 @@ template <typename Scalar>
 struct YawFrame {
   Scalar cos_yaw, sin_yaw;
   static YawFrame of(Scalar yaw) noexcept {
-    const SinCos<Scalar> t = sin_cos(yaw);  // model/euler_zxy.hpp: inline for double
+    const SinCos<Scalar> t = sin_cos(yaw);  // model/euler_zxy.hpp
     return {t.cos, t.sin};
   }
   Scalar along(const Vector3<Scalar>& v) const noexcept { return v[0] * cos_yaw + v[1] * sin_yaw; }
