@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
+#include <string>
 
 #include "model/scalar_types.hpp"
 
@@ -198,6 +201,17 @@ TYPED_TEST(EulerZxyTest, EulerFromRotationRoundTrips) {
   Matrix3<S> r = rotation_zxy(Vector3<S>(S(kPi / 2), S(0), S(0)));
   r(2, 1) = S(1) + S(1e-6);
   EXPECT_TRUE(euler_zxy_from_rotation(r).allFinite());
+}
+
+TYPED_TEST(EulerZxyTest, ThrustDirectionFromSinCosEqualsThirdColumn) {
+  using S = TypeParam;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> angle(-3.0, 3.0);
+  for (int i = 0; i < 200; ++i) {
+    const Vector3<S> e(S(angle(rng)), S(angle(rng) / 2), S(angle(rng)));
+    const Vector3<S> a3 = thrust_direction(sin_cos(e[0]), sin_cos(e[1]), sin_cos(e[2]));
+    EXPECT_LT((a3 - rotation_zxy(e).col(2)).norm(), S(8) * round_off<S>()) << i;
+  }
 }
 
 TYPED_TEST(EulerZxyTest, NoHeapAllocation) {

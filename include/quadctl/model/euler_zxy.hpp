@@ -28,6 +28,32 @@ inline Matrix3<Scalar> rotation_zxy(const Vector3<Scalar>& euler) noexcept {
   return r;
 }
 
+/// sin and cos of one angle.
+template <typename Scalar>
+struct SinCos {
+  Scalar sin = Scalar(0);
+  Scalar cos = Scalar(1);
+};
+
+/// sin(x) and cos(x) of one angle from the C library. Both come from one argument so that the
+/// compiler can fuse them into a single sincos call; the per-step laws compute each angle's pair
+/// once and share it (thrust_direction below, eqs (61)-(62)).
+template <typename Scalar>
+inline SinCos<Scalar> sin_cos(Scalar x) noexcept {
+  using std::cos;
+  using std::sin;
+  return {sin(x), cos(x)};
+}
+
+/// Rf = R a3 from the sines and cosines of (phi, theta, psi), eqs (8)-(10), for callers that
+/// already hold them.
+template <typename Scalar>
+inline Vector3<Scalar> thrust_direction(const SinCos<Scalar>& phi, const SinCos<Scalar>& theta,
+                                        const SinCos<Scalar>& psi) noexcept {
+  return Vector3<Scalar>(theta.sin * psi.cos + phi.sin * theta.cos * psi.sin,
+                         theta.sin * psi.sin - phi.sin * theta.cos * psi.cos, phi.cos * theta.cos);
+}
+
 /// Third column of R, R a3 = Rf (the thrust direction in the world frame), eqs (8)-(10).
 template <typename Scalar>
 inline Vector3<Scalar> thrust_direction(const Vector3<Scalar>& euler) noexcept {

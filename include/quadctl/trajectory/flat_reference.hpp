@@ -12,6 +12,7 @@
 
 #include "quadctl/core/status.hpp"
 #include "quadctl/core/types.hpp"
+#include "quadctl/model/euler_zxy.hpp"
 #include "quadctl/trajectory/flat_output.hpp"
 
 namespace quadctl {
@@ -40,6 +41,10 @@ namespace detail {
 template <typename Scalar>
 struct YawFrame {
   Scalar cos_yaw, sin_yaw;
+  static YawFrame of(Scalar yaw) noexcept {
+    const SinCos<Scalar> t = sin_cos(yaw);  // model/euler_zxy.hpp
+    return {t.cos, t.sin};
+  }
   Scalar along(const Vector3<Scalar>& v) const noexcept { return v[0] * cos_yaw + v[1] * sin_yaw; }
   Scalar across(const Vector3<Scalar>& v) const noexcept { return v[0] * sin_yaw - v[1] * cos_yaw; }
 };
@@ -67,13 +72,17 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& f
     out.report.raise(StatusFlag::kAsinClamped);
     return out;
   }
-  const detail::YawFrame<Scalar> frame{std::cos(yaw), std::sin(yaw)};
-  const Vector3<Scalar> b = force / norm;
-  const Scalar a = detail::clamp_sine(frame.along(b), out.report);
-  const Scalar cos_pitch = sqrt(Scalar(1) - a * a);
-  const Scalar q = detail::clamp_sine(frame.across(b) / cos_pitch, out.report);
+  const detail::YawFrame<Scalar> frame = detail::YawFrame<Scalar>::of(yaw);
+  // With A = A(f), C = C(f): a = A/|f| and c/cos(theta) = C / sqrt(|f|^2 - A^2) (since
+  // cos(theta) = sqrt(1 - a^2)): two independent sqrt-divide chains instead of one serial chain
+  // through b = f/|f|. A clamped a falls back to the unit-vector form.
+  const Scalar along = frame.along(force), across = frame.across(force);
+  const Scalar a_raw = along / norm;
+  const Scalar a = detail::clamp_sine(a_raw, out.report);
+  const Scalar q = a == a_raw ? across / sqrt(force.squaredNorm() - along * along)
+                              : (across / norm) / sqrt(Scalar(1) - a * a);
   out.pitch = asin(a);
-  out.roll = asin(q);
+  out.roll = asin(detail::clamp_sine(q, out.report));
   return out;
 }
 
@@ -92,7 +101,7 @@ inline RollPitchReference<Scalar> roll_pitch_from_force(const Vector3<Scalar>& f
     out.report.raise(StatusFlag::kAsinClamped);
     return out;
   }
-  const detail::YawFrame<Scalar> frame{std::cos(yaw), std::sin(yaw)};
+  const detail::YawFrame<Scalar> frame = detail::YawFrame<Scalar>::of(yaw);
   // Unit vector b = f/n and its derivatives: f = n b, f' = n' b + n b', f'' = n'' b + 2 n' b' + n
   // b''.
   const Vector3<Scalar> b = force / n;

@@ -36,6 +36,23 @@ constexpr long long falling_factorial(int m, int k) noexcept {
   return result;
 }
 
+/// falling_factorial(m, k) for k < kSampledDerivatives, m <= kMaxPolynomialDegree.
+constexpr long long kFalling[kSampledDerivatives][kPolynomialCoefficients] = {
+    {1, 1, 1, 1, 1, 1, 1, 1},
+    {0, 1, 2, 3, 4, 5, 6, 7},
+    {0, 0, 2, 6, 12, 20, 30, 42},
+    {0, 0, 0, 6, 24, 60, 120, 210},
+    {0, 0, 0, 0, 24, 120, 360, 840}};
+constexpr bool falling_table_is_exact() noexcept {
+  for (int k = 0; k < kSampledDerivatives; ++k) {
+    for (int m = 0; m < kPolynomialCoefficients; ++m) {
+      if (kFalling[k][m] != falling_factorial(m, k)) return false;
+    }
+  }
+  return true;
+}
+static_assert(falling_table_is_exact(), "kFalling must equal falling_factorial(m, k)");
+
 /// Matrices of the normalised Hermite basis of order R (degree 2R-1 on tau in [0, 1]), built once
 /// per (Scalar, R) in long double from exact integer entries, then rounded to Scalar:
 ///  - `coefficients`: c = coefficients * [a_0..a_{R-1}, b_0..b_{R-1}] maps the end derivatives
@@ -52,6 +69,9 @@ struct HermiteTables {
   Matrix coefficients;
   Matrix right;
   Matrix cost;
+  /// Largest row sum of |coefficients| and |right|: a bound on how much the expansions can
+  /// exceed their end data (the solver's overflow check).
+  Scalar max_row_sum = Scalar(0);
 
   static const HermiteTables& get() {
     static const HermiteTables tables = build();  // thread-safe initialisation (C++11 statics)
@@ -121,6 +141,8 @@ struct HermiteTables {
     tables.coefficients = inverse.template cast<Scalar>();
     tables.right = right.template cast<Scalar>();
     tables.cost = (0.5L * (cost + cost.transpose())).template cast<Scalar>();
+    tables.max_row_sum = std::max(tables.coefficients.cwiseAbs().rowwise().sum().maxCoeff(),
+                                  tables.right.cwiseAbs().rowwise().sum().maxCoeff());
     return tables;
   }
 };
@@ -164,6 +186,9 @@ struct MonomialGram {
     return table;
   }
 };
+
+template <typename Scalar, int D>
+struct PolynomialStorage;
 
 }  // namespace detail
 
@@ -260,6 +285,7 @@ class PiecewisePolynomial {
     for (std::size_t i = 0; i < coefficients_.size(); ++i) {
       inverse_durations_[i] = Scalar(1) / (times_[i + 1] - times_[i]);
     }
+    build_index();
     return {};
   }
 
@@ -292,11 +318,20 @@ class PiecewisePolynomial {
   /// Index of the segment containing t (t clamped to [t_0, t_N]); the last segment owns t_N.
   std::size_t segment_index(Scalar t) const noexcept {
     if (coefficients_.size() <= 1 || !(t >= times_[1])) return 0;  // also NaN
-    // First breakpoint strictly greater than t among t_1..t_{N-1}; the segment starts before it.
-    const auto first = times_.begin() + 1;
-    const auto last = times_.end() - 1;
-    const auto it = std::upper_bound(first, last, t);
-    return static_cast<std::size_t>(it - first);
+    // Bucket table (build_index()): segment i's start lies in bucket(t_i), non-decreasing in i,
+    // so the segment holding t is in [first_[b], first_[b + 1]] for b = bucket(t): usually 0-2
+    // steps of a forward scan, a binary search if the bucket holds many breakpoints.
+    const std::size_t b = bucket(t);
+    std::size_t i = first_[b];
+    const std::size_t end = first_[b + 1];
+    if (end - i <= 4) {
+      while (i < end && times_[i + 1] <= t)
+        ++i;
+      return i;
+    }
+    const auto it = std::upper_bound(times_.begin() + std::ptrdiff_t(i) + 1,
+                                     times_.begin() + std::ptrdiff_t(end) + 1, t);
+    return static_cast<std::size_t>(it - times_.begin()) - 1;
   }
 
   /// Value and derivatives 0..4 at t (column k = k-th derivative). Strictly outside [t_0, t_N]:
@@ -384,33 +419,77 @@ class PiecewisePolynomial {
     return out;
   }
 
+  // Column k = T^-k sum_{m >= k} m!/(m-k)! c_m x^(m-k) (chain rule d/dt = (1/T) d/dtau), with
+  // x = tau on the first half (eq (T1)) and sigma = tau - 1 on the second (eq (T1')): one short
+  // Horner chain per (axis, derivative), 15 independent chains, and a select instead of a branch
+  // on the half.
   Derivatives sample_segment(std::size_t i, Scalar t) const noexcept {
     const Scalar inverse_duration = inverse_durations_[i];
     const Scalar tau = (t - times_[i]) * inverse_duration;
     const bool first_half = tau <= Scalar(0.5);
-    const Scalar x = first_half ? tau : tau - Scalar(1);  // tau or sigma (eqs (T1), (T1'))
-    // weights(m, k) = falling(m, k) x^(m-k) / T^k, so that column k of c * weights is the k-th
-    // time derivative (chain rule d/dt = (1/T) d/dtau).
-    Scalar power[kPolynomialCoefficients];
-    power[0] = Scalar(1);
-    for (int m = 1; m < kPolynomialCoefficients; ++m)
-      power[m] = power[m - 1] * x;
-    Eigen::Matrix<Scalar, kPolynomialCoefficients, kSampledDerivatives> weights;
-    Scalar scale = Scalar(1);
-    for (int k = 0; k < kSampledDerivatives; ++k) {
-      for (int m = 0; m < kPolynomialCoefficients; ++m) {
-        weights(m, k) =
-            m < k ? Scalar(0) : Scalar(detail::falling_factorial(m, k)) * power[m - k] * scale;
-      }
-      scale *= inverse_duration;
-    }
-    return (first_half ? coefficients_[i] : end_coefficients_[i]) * weights;
+    const Scalar x = first_half ? tau : tau - Scalar(1);
+    const Scalar* c = (first_half ? coefficients_[i] : end_coefficients_[i]).data();  // c(a, m)
+    Derivatives out;
+    Scalar scale[kSampledDerivatives];  // T^-k
+    scale[0] = Scalar(1);
+    for (int k = 1; k < kSampledDerivatives; ++k)
+      scale[k] = scale[k - 1] * inverse_duration;
+    derivative_columns(c, x, scale, out, std::make_integer_sequence<int, kSampledDerivatives>{});
+    return out;
   }
+
+  // Column K of sample_segment(), unrolled at compile time (the falling factorials become
+  // immediate constants, the ones of K = 0 disappear): one Horner chain per axis, axes innermost
+  // (contiguous in c, so the compiler can pack them).
+  template <int K>
+  static void derivative_column(const Scalar* c, Scalar x, Scalar scale,
+                                Derivatives& out) noexcept {
+    Scalar sum[D];
+    for (int a = 0; a < D; ++a)
+      sum[a] = Scalar(detail::kFalling[K][kMaxPolynomialDegree]) * c[kMaxPolynomialDegree * D + a];
+    for (int m = kMaxPolynomialDegree - 1; m >= K; --m) {
+      const Scalar f = Scalar(detail::kFalling[K][m]);
+      for (int a = 0; a < D; ++a)
+        sum[a] = K == 0 ? sum[a] * x + c[m * D + a] : sum[a] * x + f * c[m * D + a];
+    }
+    for (int a = 0; a < D; ++a)
+      out(a, K) = K == 0 ? sum[a] : sum[a] * scale;
+  }
+  template <int... K>
+  static void derivative_columns(const Scalar* c, Scalar x, const Scalar* scale, Derivatives& out,
+                                 std::integer_sequence<int, K...>) noexcept {
+    (derivative_column<K>(c, x, scale[K], out), ...);
+  }
+
+  /// Bucket of t for the segment search: floor((t - t_0) N / (t_N - t_0)) clamped to [0, N - 1];
+  /// monotonic in t (IEEE subtraction and multiplication are), which is all the search needs.
+  std::size_t bucket(Scalar t) const noexcept {
+    const Scalar x = (t - times_.front()) * bucket_scale_;
+    const std::size_t last = coefficients_.size() - 1;
+    return x >= Scalar(0) ? (x < Scalar(last) ? static_cast<std::size_t>(x) : last) : 0;
+  }
+
+  /// first_[b] = the last segment whose start lies in a bucket before b (0 for b = 0); one pass.
+  void build_index() {
+    const std::size_t n = coefficients_.size();
+    bucket_scale_ = Scalar(n) / (times_.back() - times_.front());
+    first_.assign(n + 1, 0);
+    std::size_t i = 0;
+    for (std::size_t b = 1; b <= n; ++b) {
+      while (i + 1 < n && bucket(times_[i + 1]) < b)
+        ++i;
+      first_[b] = i;
+    }
+  }
+
+  friend struct detail::PolynomialStorage<Scalar, D>;
 
   std::vector<Scalar> times_;
   std::vector<Scalar> inverse_durations_;
   std::vector<Coefficients> coefficients_;      // about each segment's start, in tau
   std::vector<Coefficients> end_coefficients_;  // about each segment's end, in sigma = tau - 1
+  std::vector<std::size_t> first_;              // segment search buckets (build_index())
+  Scalar bucket_scale_ = Scalar(0);
 };
 
 /// Builds the piecewise polynomial of degree 2*order-1 that takes the given derivatives
@@ -426,12 +505,50 @@ ValidationError piecewise_hermite(
 
 namespace detail {
 
+/// Direct access to a polynomial's storage for builders that have already validated everything
+/// (the minimum-derivative solver): resize() keeps the allocated capacity, so re-solving into
+/// the same object does not allocate the output again.
+template <typename Scalar, int D>
+struct PolynomialStorage {
+  using Polynomial = PiecewisePolynomial<Scalar, D>;
+  using Blocks = std::vector<typename Polynomial::Coefficients>;
+  static void resize(Polynomial& p, std::size_t segments) {
+    p.times_.resize(segments + 1);
+    p.inverse_durations_.resize(segments);
+    p.coefficients_.resize(segments);
+    p.end_coefficients_.resize(segments);
+  }
+  static std::vector<Scalar>& times(Polynomial& p) noexcept { return p.times_; }
+  static std::vector<Scalar>& inverse_durations(Polynomial& p) noexcept {
+    return p.inverse_durations_;
+  }
+  static Blocks& start(Polynomial& p) noexcept { return p.coefficients_; }
+  static Blocks& end(Polynomial& p) noexcept { return p.end_coefficients_; }
+  /// After writing times and blocks: rebuild the segment search index.
+  static void finish(Polynomial& p) { p.build_index(); }
+};
+
+/// Both expansions of one Hermite segment from its normalised end data
+/// [T^j p^(j)(t_i); T^j p^(j)(t_{i+1})], j = 0..R-1 (eq (T4)).
+template <typename Scalar, int D, int R>
+void hermite_blocks(const HermiteTables<Scalar, R>& tables,
+                    const Eigen::Matrix<Scalar, 2 * R, D>& end_data,
+                    typename PiecewisePolynomial<Scalar, D>::Coefficients& block,
+                    typename PiecewisePolynomial<Scalar, D>::Coefficients& end_block) noexcept {
+  if constexpr (2 * R < kPolynomialCoefficients) {
+    block.template rightCols<kPolynomialCoefficients - 2 * R>().setZero();
+    end_block.template rightCols<kPolynomialCoefficients - 2 * R>().setZero();
+  }
+  block.template leftCols<2 * R>().noalias() =
+      end_data.transpose() * tables.coefficients.transpose();
+  end_block.template leftCols<2 * R>().noalias() = end_data.transpose() * tables.right.transpose();
+}
+
 template <typename Scalar, int D, int R>
 void hermite_segment(Scalar duration, const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& left,
                      const Eigen::Matrix<Scalar, D, kMaxDerivativeOrder>& right,
                      typename PiecewisePolynomial<Scalar, D>::Coefficients& block,
                      typename PiecewisePolynomial<Scalar, D>::Coefficients& end_block) {
-  const auto& tables = HermiteTables<Scalar, R>::get();
   Eigen::Matrix<Scalar, 2 * R, D> end_data;
   Scalar power = Scalar(1);
   for (int j = 0; j < R; ++j) {  // normalised end data T^j p^(j)
@@ -439,10 +556,7 @@ void hermite_segment(Scalar duration, const Eigen::Matrix<Scalar, D, kMaxDerivat
     end_data.row(R + j) = power * right.col(j).transpose();
     power *= duration;
   }
-  block.setZero();
-  block.template leftCols<2 * R>() = (tables.coefficients * end_data).transpose();
-  end_block.setZero();
-  end_block.template leftCols<2 * R>() = (tables.right * end_data).transpose();
+  hermite_blocks<Scalar, D, R>(HermiteTables<Scalar, R>::get(), end_data, block, end_block);
 }
 
 }  // namespace detail
