@@ -53,6 +53,12 @@ class JsonWriter {
     separator();
     out_ << (b ? "true" : "false");
   }
+  /// One "name": value member.
+  template <typename T>
+  void field(const char* name, const T& v) {
+    key(name);
+    value(v);
+  }
   void vector3(const Vector3d& v) {
     begin_array();
     for (int i = 0; i < 3; ++i)
@@ -129,8 +135,7 @@ class JsonWriter {
 
 void write_estimates(JsonWriter& json, const EstimateSnapshot& e) {
   json.begin_object();
-  json.key("mass");
-  json.value(e.mass);
+  json.field("mass", e.mass);
   json.key("inertia");
   json.vector3(e.inertia);
   json.key("rho");
@@ -143,30 +148,20 @@ void write_estimates(JsonWriter& json, const EstimateSnapshot& e) {
 void write_summary_json(std::ostream& out, const RunResult& result) {
   JsonWriter json(out);
   json.begin_object();
-  json.key("end_time");
-  json.value(result.end_time);
+  json.field("end_time", result.end_time);
   json.key("phases");
   json.begin_array();
   for (const PhaseSummary& p : result.phases) {
     json.begin_object();
-    json.key("index");
-    json.value(p.index);
-    json.key("label");
-    json.value(p.label);
-    json.key("start_time");
-    json.value(p.start_time);
-    json.key("end_time");
-    json.value(p.end_time);
-    json.key("samples");
-    json.value(p.samples);
-    json.key("rms_position_error");
-    json.value(p.rms_position_error);
-    json.key("max_position_error");
-    json.value(p.max_position_error);
-    json.key("max_abs_z_error");
-    json.value(p.max_abs_z_error);
-    json.key("true_mass");
-    json.value(p.true_mass);
+    json.field("index", p.index);
+    json.field("label", p.label);
+    json.field("start_time", p.start_time);
+    json.field("end_time", p.end_time);
+    json.field("samples", p.samples);
+    json.field("rms_position_error", p.rms_position_error);
+    json.field("max_position_error", p.max_position_error);
+    json.field("max_abs_z_error", p.max_abs_z_error);
+    json.field("true_mass", p.true_mass);
     json.key("final_estimates");
     write_estimates(json, p.final_estimates);
     json.key("mass_settle_time");
@@ -175,10 +170,8 @@ void write_summary_json(std::ostream& out, const RunResult& result) {
     } else {
       json.value(std::nan(""));  // never settled: null
     }
-    json.key("time_saturated");
-    json.value(p.time_saturated);
-    json.key("peak_thrust");
-    json.value(p.peak_thrust);
+    json.field("time_saturated", p.time_saturated);
+    json.field("peak_thrust", p.peak_thrust);
     json.end_object();
   }
   json.end_array();
@@ -186,57 +179,37 @@ void write_summary_json(std::ostream& out, const RunResult& result) {
   json.begin_array();
   for (const EventRecord& e : result.events) {
     json.begin_object();
-    json.key("time");
-    json.value(e.time);
-    json.key("index");
-    json.value(e.index);
-    json.key("action");
-    json.value(e.action == PayloadEvent::Action::kAttach ? "attach" : "detach");
-    json.key("label");
-    json.value(e.label);
-    json.key("mass_before");
-    json.value(e.mass_before);
-    json.key("mass_after");
-    json.value(e.mass_after);
+    json.field("time", e.time);
+    json.field("index", e.index);
+    json.field("action", e.action == PayloadEvent::Action::kAttach ? "attach" : "detach");
+    json.field("label", e.label);
+    json.field("mass_before", e.mass_before);
+    json.field("mass_after", e.mass_after);
     json.end_object();
   }
   json.end_array();
   const RunStatistics& s = result.statistics;
   json.key("statistics");
   json.begin_object();
-  json.key("steps");
-  json.value(s.steps);
-  json.key("rhs_evaluations");
-  json.value(s.rhs_evaluations);
-  json.key("error_test_failures");
-  json.value(s.error_test_failures);
-  json.key("nonlinear_iterations");
-  json.value(s.nonlinear_iterations);
-  json.key("root_evaluations");
-  json.value(s.root_evaluations);
-  json.key("reinitialisations");
-  json.value(s.reinitialisations);
-  json.key("control_ticks");
-  json.value(s.control_ticks);
-  json.key("segments");
-  json.value(s.segments);
-  json.key("steps_per_tick");
-  json.value(s.steps_per_tick());
+  json.field("steps", s.steps);
+  json.field("rhs_evaluations", s.rhs_evaluations);
+  json.field("error_test_failures", s.error_test_failures);
+  json.field("nonlinear_iterations", s.nonlinear_iterations);
+  json.field("root_evaluations", s.root_evaluations);
+  json.field("reinitialisations", s.reinitialisations);
+  json.field("control_ticks", s.control_ticks);
+  json.field("segments", s.segments);
+  json.field("steps_per_tick", s.steps_per_tick());
   json.end_object();
   if (result.has_estimator) {
     const EstimatorSummary& e = result.estimator;
     json.key("estimator");
     json.begin_object();
-    json.key("samples");
-    json.value(e.samples);
-    json.key("rms_position_error");
-    json.value(e.rms_position_error);
-    json.key("max_position_error");
-    json.value(e.max_position_error);
-    json.key("rms_velocity_error");
-    json.value(e.rms_velocity_error);
-    json.key("max_velocity_error");
-    json.value(e.max_velocity_error);
+    json.field("samples", e.samples);
+    json.field("rms_position_error", e.rms_position_error);
+    json.field("max_position_error", e.max_position_error);
+    json.field("rms_velocity_error", e.rms_velocity_error);
+    json.field("max_velocity_error", e.max_velocity_error);
     if (e.has_counters) {
       const EstimatorCounters& c = e.counters;
       const std::pair<const char*, long> counters[] = {
