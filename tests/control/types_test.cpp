@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "quadctl/control.hpp"
 
 namespace quadctl {
@@ -83,6 +85,18 @@ TEST(CoefficientBounds, RejectsInvertedBounds) {
   EXPECT_TRUE(b.check().ok());
   b.upper[2] = -2.0F;
   EXPECT_FALSE(b.check().ok());
+}
+
+TEST(ThrustLimits, NameTheFieldAndTheExpectation) {
+  EXPECT_TRUE(check_thrust_limits(0.0, 24.5, 9.8).ok());
+  EXPECT_EQ(check_thrust_limits(-1.0, 24.5, 9.8).message(),
+            "field `min_thrust`: expected a finite value >= 0, got -1");
+  EXPECT_EQ(check_thrust_limits(5.0, 5.0, 9.8).message(),
+            "field `max_thrust`: expected a finite value > min_thrust, got 5");
+  EXPECT_FALSE(check_thrust_limits(0.0, std::numeric_limits<double>::infinity(), 9.8).ok());
+  EXPECT_EQ(check_thrust_limits(0.0, 9.0, 9.8).message(),
+            "field `max_thrust`: expected at least the nominal weight nominal.mass * "
+            "nominal.gravity, got 9");
 }
 
 }  // namespace

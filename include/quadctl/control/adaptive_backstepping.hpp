@@ -141,13 +141,9 @@ struct AdaptiveBacksteppingConfig {
                                    "lower <= 1 <= upper (the nominal inside the bounds)");
     }
     if (auto e = check_positive("coupling_bound", double(coupling_bound))) return e;
-    if (auto e = check_non_negative("min_thrust", double(min_thrust))) return e;
-    if (!(max_thrust > min_thrust) || !std::isfinite(max_thrust)) {
-      return ValidationError::make("max_thrust", double(max_thrust), "a finite value > min_thrust");
-    }
-    if (!(max_thrust >= nominal.mass * nominal.gravity)) {
-      return ValidationError::make("max_thrust", double(max_thrust),
-                                   "at least the nominal weight nominal.mass * nominal.gravity");
+    if (auto e = check_thrust_limits(double(min_thrust), double(max_thrust),
+                                     double(nominal.mass * nominal.gravity))) {
+      return e;
     }
     return law_settings().check();
   }

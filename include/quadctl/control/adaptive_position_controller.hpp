@@ -149,14 +149,8 @@ struct AdaptivePositionConfig {
                                      "4 max_speed^2 kF at least the nominal weight");
       }
     } else {
-      if (auto e = check_non_negative("min_thrust", double(min_thrust))) return e;
-      if (!(max_thrust > min_thrust) || !std::isfinite(max_thrust)) {
-        return ValidationError::make("max_thrust", double(max_thrust),
-                                     "a finite value > min_thrust");
-      }
-      if (!(max_thrust >= weight)) {
-        return ValidationError::make("max_thrust", double(max_thrust),
-                                     "at least the nominal weight nominal.mass * nominal.gravity");
+      if (auto e = check_thrust_limits(double(min_thrust), double(max_thrust), double(weight))) {
+        return e;
       }
     }
     return law_settings().check();

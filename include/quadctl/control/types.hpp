@@ -67,6 +67,21 @@ enum class Coefficient : int {
 };
 constexpr int kCoefficientCount = 7;
 
+/// Collective thrust limits of a controller [N]: 0 <= min < max, max finite and at least the
+/// nominal weight (setup check shared by the controllers' configurations).
+inline ValidationError check_thrust_limits(double min_thrust, double max_thrust,
+                                           double nominal_weight) noexcept {
+  if (auto e = check_non_negative("min_thrust", min_thrust)) return e;
+  if (!(max_thrust > min_thrust) || !std::isfinite(max_thrust)) {
+    return ValidationError::make("max_thrust", max_thrust, "a finite value > min_thrust");
+  }
+  if (!(max_thrust >= nominal_weight)) {
+    return ValidationError::make("max_thrust", max_thrust,
+                                 "at least the nominal weight nominal.mass * nominal.gravity");
+  }
+  return {};
+}
+
 /// Backstepping gains of Theorem 1, eqs (15)-(47). Defaults: the paper's Section 4 values.
 template <typename Scalar>
 struct BacksteppingGains {
