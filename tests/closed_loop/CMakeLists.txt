@@ -1,9 +1,15 @@
 # Closed-loop regressions of the controllers (tests/support/closed_loop.hpp: RK4 plant).
-quadctl_add_test(closed_loop_pickup_test SOURCES pickup_test.cpp LABELS closed_loop)
-quadctl_add_test(closed_loop_robustness_test SOURCES robustness_test.cpp LABELS closed_loop)
-quadctl_add_test(closed_loop_delay_margin_test SOURCES delay_margin_test.cpp LABELS closed_loop)
-quadctl_add_test(closed_loop_noise_drift_test SOURCES noise_drift_test.cpp LABELS closed_loop)
-quadctl_add_test(closed_loop_motor_speed_pickup_test SOURCES motor_speed_pickup_test.cpp LABELS closed_loop)
+# The RK4-harness regressions are numerical checks of header code that the unit tests already run
+# under ASan+UBSan; they are the heaviest translation units of the suite (45-85 s each), so the
+# sanitizer build skips them to keep CI within its time budget (docs/benchmarks.md, "CI").
+if(NOT QUADCTL_SANITIZE)
+  quadctl_add_test(closed_loop_pickup_test SOURCES pickup_test.cpp LABELS closed_loop)
+  quadctl_add_test(closed_loop_robustness_test SOURCES robustness_test.cpp LABELS closed_loop)
+  quadctl_add_test(closed_loop_delay_margin_test SOURCES delay_margin_test.cpp LABELS closed_loop)
+  quadctl_add_test(closed_loop_noise_drift_test SOURCES noise_drift_test.cpp LABELS closed_loop)
+  quadctl_add_test(closed_loop_motor_speed_pickup_test SOURCES motor_speed_pickup_test.cpp
+    LABELS closed_loop)
+endif()
 
 # Estimator in the loop through the compiled simulator (needs quadctl::sim). The sanitizer build
 # runs a reduced set (2 of 10 seeds, the delay sweep's asserted point only): see the test's header.
