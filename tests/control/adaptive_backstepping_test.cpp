@@ -495,5 +495,17 @@ TEST(AdaptiveBacksteppingController, ResetClampsAndStatePacksRoundTrip) {
   static_assert(AdaptiveBacksteppingController<double>::kStateSize == 11, "packing size");
 }
 
+// The safe hover command's thrust coefficient: a usable estimate clamped into its bounds
+// ([0.5, 2] x 1 kg by default), the nominal mass for a corrupt one.
+TEST(BacksteppingLaws, SafeThrustCoefficientClampsOrFallsBackToNominal) {
+  const AdaptiveBacksteppingControllerd controller;
+  const auto& laws = controller.laws();
+  EXPECT_DOUBLE_EQ(laws.safe_thrust_coefficient(0.9), 0.9);
+  EXPECT_DOUBLE_EQ(laws.safe_thrust_coefficient(5.0), 2.0);
+  EXPECT_DOUBLE_EQ(laws.safe_thrust_coefficient(0.1), 0.5);
+  EXPECT_DOUBLE_EQ(laws.safe_thrust_coefficient(std::numeric_limits<double>::quiet_NaN()), 1.0);
+  EXPECT_DOUBLE_EQ(laws.safe_thrust_coefficient(1e9), 1.0);
+}
+
 }  // namespace
 }  // namespace quadctl

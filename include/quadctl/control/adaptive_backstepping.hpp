@@ -271,12 +271,7 @@ class AdaptiveBacksteppingController {
   // zero torque.
   Result hover(const InternalState& internal) const noexcept {
     Result r;
-    Scalar mass = internal.estimates.thrust;
-    if (!(std::abs(mass) <= InputGuard<Scalar>::kMaxMagnitude)) mass = config_.nominal.mass;
-    mass = laws_
-               .clamped(CoefficientEstimates<Scalar>{mass, config_.nominal.inertia,
-                                                     Vector3<Scalar>::Zero()})
-               .thrust;
+    const Scalar mass = laws_.safe_thrust_coefficient(internal.estimates.thrust);
     r.command.thrust =
         clamp_finite(mass * config_.nominal.gravity, config_.min_thrust, config_.max_thrust);
     r.command.torque.setZero();

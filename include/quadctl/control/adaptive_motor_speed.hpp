@@ -352,12 +352,7 @@ class AdaptiveMotorSpeedController {
   // is unusable), no differential input; sum w^2 = mhat_F g (eq (49) with Fbar = g).
   Result hover(const InternalState& internal) const noexcept {
     Result r;
-    Scalar mass = internal.estimates.thrust;
-    if (!(std::abs(mass) <= InputGuard<Scalar>::kMaxMagnitude)) mass = config_.base.nominal.mass;
-    mass = laws_
-               .clamped(CoefficientEstimates<Scalar>{mass, config_.base.nominal.inertia,
-                                                     Vector3<Scalar>::Zero()})
-               .thrust;
+    const Scalar mass = laws_.safe_thrust_coefficient(internal.estimates.thrust);
     Wrench<Scalar> hover_wrench;
     hover_wrench.thrust = mass * config_.base.nominal.gravity;
     const Allocation<Scalar> alloc = allocate_saturated(hover_wrench, config_.rotor);

@@ -335,7 +335,7 @@ class AdaptivePositionController {
   Result safe(const State<Scalar>& measured,
               const ControllerState<Scalar>& internal) const noexcept {
     Result r;
-    const Scalar mass = laws_.clamped(internal.estimates).thrust;
+    const Scalar mass = laws_.safe_thrust_coefficient(internal.estimates.thrust);
     set_thrust(r, mass * config_.nominal.gravity);
     r.setpoint.euler.setZero();
     if (std::abs(measured.euler[2]) <= InputGuard<Scalar>::kMaxMagnitude) {

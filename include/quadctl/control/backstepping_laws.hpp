@@ -377,12 +377,19 @@ class BacksteppingLaws {
     return Vector4<Scalar>(c[0], Scalar(0), c[1], Scalar(0));
   }
 
-  /// Estimates clamped into the bounds (a continuous-time solver may step slightly outside).
   /// Coefficient i of `e` clamped into its bounds.
   Scalar clamped_coefficient(const CoefficientEstimates<Scalar>& e, int i) const noexcept {
     return clamp_finite(e[i], projection_.lower[i], projection_.upper[i]);
   }
 
+  /// Thrust coefficient for a safe hover command: the estimate clamped into its bounds, or the
+  /// nominal coefficient when the estimate itself is corrupt (NaN, Inf, absurdly large).
+  Scalar safe_thrust_coefficient(Scalar estimate) const noexcept {
+    const Scalar c = detail::sane_scalar(estimate) ? estimate : settings_.nominal[0];
+    return clamp_finite(c, projection_.lower[0], projection_.upper[0]);
+  }
+
+  /// Estimates clamped into the bounds (a continuous-time solver may step slightly outside).
   CoefficientEstimates<Scalar> clamped(const CoefficientEstimates<Scalar>& e) const noexcept {
     CoefficientEstimates<Scalar> c;
     for (int i = 0; i < kCoefficientCount; ++i)  // BoxProjection::clamp without packing
