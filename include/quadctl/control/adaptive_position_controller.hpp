@@ -208,7 +208,8 @@ struct PositionStepResult {
 ///
 /// Bad input (non-finite or absurd measurement/reference, dt <= 0): the safe command is level
 /// attitude at the measured yaw (0 if that is not finite), zero rates, hover thrust from the
-/// current mass estimate, commanded acceleration zero; kInvalidInput, adaptation frozen.
+/// current mass estimate (clamped into its bounds; the nominal mass if the estimate is corrupt),
+/// commanded acceleration zero; kInvalidInput, adaptation frozen.
 template <typename Scalar>
 class AdaptivePositionController {
  public:
